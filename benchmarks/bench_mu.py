@@ -8,7 +8,9 @@ naive cvxpy LMI (complex Hermitian variables, bisection on beta to 1e-6, re-buil
 small n; and the repeated-real case (one 20x repeated real + 5 real + 5 complex scalars, n = 30)
 against AB13MD with the repeated block split into 20 independent real scalars (our descent-only
 bound, ``lmi=False``, and the full ``mu`` with the LMI polish).
-Timings are wall-clock medians (best of ``--repeat``) on this machine; nothing here is a test.
+Timings are wall-clock (best of ``--repeat``) on this machine; nothing here is a test. The load
+average is printed before and after the run (the machine may be shared). ``--lower-stats`` adds the
+lower/upper ratio of the full ``mu`` over 30 seeded random mixed cases (n = 4..16).
 """
 
 from __future__ import annotations
@@ -73,8 +75,12 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--no-rep-lmi", action="store_true",
                     help="repeated-real case: descent bound only (skip the ~30-60 s LMI polish)")
+    ap.add_argument("--lower-stats", action="store_true",
+                    help="lower/upper statistics of the full mu on 30 random mixed cases")
     args = ap.parse_args(argv)
     from slycot import ab13md
+
+    print("load average at start: {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
 
     rng = np.random.default_rng(2024)
     sizes = [6, 12, 24] if args.quick else [6, 12, 24, 48]
@@ -124,6 +130,33 @@ def main(argv=None):
         print(f"  ours, full mu (descent + LMI):       ub = {r.upper:.6f}  lb = {r.lower:.6f}  "
               f"in {t_us:.3f} s  ({r.method}, status {r.status}, ratio {r.upper / ab[0]:.6f})")
         print("  stage times: " + ", ".join(f"{k} {v:.2f}" for k, v in r.timings.items()))
+        inf = r.info
+        print(f"  upper bound from stage {inf['upper_stage']!r}, LMI stop {inf['lmi_stop']!r}, "
+              f"{inf['n_sdp']} SDP / {inf['n_newton']} Newton steps, lower from {inf['lower_stage']!r}")
+    if args.lower_stats:
+        lower_stats()
+    print("load average at end: {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
+
+
+def lower_stats():
+    """lower/upper of the full mu on seeded random mixed cases (n/2 real + n/2 complex)."""
+    print("\nLower/upper of the full mu, 6 seeds each, random complex M, n/2 real + n/2 complex")
+    print(f"{'n':>4} {'mean':>7} {'min':>7} {'mean s':>7}")
+    allr = []
+    for n in [4, 6, 8, 12, 16]:
+        rs, ts = [], []
+        for seed in range(6):
+            rng = np.random.default_rng(1000 * n + seed)
+            M = rng.standard_normal((n, n)) + 1j * rng.standard_normal((n, n))
+            s = BlockStructure([RealScalar(f"r{i}") for i in range(n // 2)]
+                               + [ComplexScalar(f"c{i}") for i in range(n - n // 2)])
+            t = time.perf_counter()
+            r = mu(M, s)
+            ts.append(time.perf_counter() - t)
+            rs.append(r.lower / r.upper)
+        allr += rs
+        print(f"{n:>4} {np.mean(rs):>7.4f} {np.min(rs):>7.4f} {np.mean(ts):>7.3f}")
+    print(f"all: mean {np.mean(allr):.4f}, median {np.median(allr):.4f}, min {np.min(allr):.4f}")
 
 
 if __name__ == "__main__":

@@ -19,7 +19,6 @@ rounding (``sigma_min(I - M delta) <= LOWER_RTOL * (1 + ||M|| ||delta||)``), giv
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg as sla
 
 from .blocks import BlockStructure
 from .scalings import scaling_basis
@@ -142,7 +141,7 @@ def certified_upper(M, structure: BlockStructure, D_r, D_c=None, G=None, *, proj
         L = np.linalg.cholesky(B)
     except np.linalg.LinAlgError:
         return np.inf, scal
-    Li = sla.solve_triangular(L, np.eye(L.shape[0]), lower=True)
+    Li = np.linalg.inv(L)  # not scipy's trsm: its threaded build stalls on a busy machine
     C = Li @ A @ Li.conj().T
     lam = float(np.linalg.eigvalsh(0.5 * (C + C.conj().T))[-1])
     # absolute floor: rounding level of the pencil

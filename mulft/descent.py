@@ -23,9 +23,11 @@ import time
 import numpy as np
 
 from .blocks import BlockStructure
-from .scalings import scaling_basis
+from .scalings import blas_threads, scaling_basis
 
 __all__ = ["dg_descent"]
+
+_COND_MAX = 1e6  # largest accepted ||C|| ||C^-1|| (max-norm estimate); cond(D) ~ its square
 
 
 def _sqrt_params(basis, x):
@@ -99,6 +101,9 @@ def dg_descent(
             Ci = np.linalg.inv(Cr)
         except np.linalg.LinAlgError:
             return np.inf, None
+        # near-singular C: lambda is rounding noise there (and D would not certify): reject
+        if not np.isfinite(Ci).all() or np.abs(Ci).max() * np.abs(Cr).max() > _COND_MAX:
+            return np.inf, None
         Dc = Cc @ Cc
         A = Mh @ Dc @ M
         if ng:
@@ -137,6 +142,16 @@ def dg_descent(
     f0, _ = evaluate(v, 1.0)
     if not np.isfinite(f0):
         return {"x": x0, "y": y0, "lam": np.inf, "n_eval": n_eval[0]}
+    with blas_threads(1):  # L-BFGS-B's tiny BLAS calls stall with threads on a busy machine
+        _levels(rhos, best, deadline, evaluate, minimize, max_iter)
+    c, y = best["c"], best["y"]
+    Cr, Cc = basis.D_r(c), basis.D_c(c)
+    x = basis.project_d(Cr @ Cr, Cc @ Cc)
+    return {"x": x, "y": y, "lam": best["lam"], "n_eval": n_eval[0]}
+
+
+def _levels(rhos, best, deadline, evaluate, minimize, max_iter):
+    """L-BFGS on the log-sum-exp surrogate, one run per smoothing level (continuation)."""
     for rel in rhos:
         if deadline is not None and time.perf_counter() > deadline:
             break
@@ -156,7 +171,3 @@ def dg_descent(
                        options={"maxiter": max_iter, "gtol": 1e-12, "ftol": 1e-14, "maxcor": 20})
         if not np.isfinite(res.fun):
             break
-    c, y = best["c"], best["y"]
-    Cr, Cc = basis.D_r(c), basis.D_c(c)
-    x = basis.project_d(Cr @ Cr, Cc @ Cc)
-    return {"x": x, "y": y, "lam": best["lam"], "n_eval": n_eval[0]}

@@ -36,22 +36,32 @@ def _scalar_blocks(structure):
             for i, b in enumerate(structure.blocks) if b.is_scalar]
 
 
-def _delta(structure, blocks, q, R):
+def _diag_index(blocks):
+    """Row / column indices of the diagonal entries of the scalar blocks and their block number."""
+    ri = np.concatenate([np.arange(rs.start, rs.stop) for rs, _, _ in blocks]) if blocks else np.zeros(0, int)
+    ci = np.concatenate([np.arange(cs.start, cs.stop) for _, cs, _ in blocks]) if blocks else np.zeros(0, int)
+    bi = np.concatenate([np.full(rs.stop - rs.start, k) for k, (rs, _, _) in enumerate(blocks)]) \
+        if blocks else np.zeros(0, int)
+    return ri, ci, bi
+
+
+def _delta(structure, blocks, q, R, index=None):
     nw, nz = structure.shape
+    ri, ci, bi = _diag_index(blocks) if index is None else index
     D = np.zeros((nw, nz), complex)
-    for (rs, cs, _), qi in zip(blocks, q):
-        D[rs, cs] = R * qi * np.eye(rs.stop - rs.start)
+    D[ri, ci] = R * np.asarray(q, complex)[bi]
     return D
 
 
 def _coordinate(M, structure, blocks, q, R, rng, sweeps):
     n = M.shape[0]
+    index = _diag_index(blocks)
     for _ in range(sweeps):
         old = q.copy()
         for i in rng.permutation(len(blocks)):
             rs, cs, real = blocks[i]
             q[i] = 0.0
-            X = np.eye(n) - M @ _delta(structure, blocks, q, R)
+            X = np.eye(n) - M @ _delta(structure, blocks, q, R, index)
             try:
                 B = np.linalg.solve(X, R * M[:, rs])[cs, :]
             except np.linalg.LinAlgError:
@@ -73,8 +83,9 @@ def _coordinate(M, structure, blocks, q, R, rng, sweeps):
 
 def _polish(M, structure, blocks, q, R, iters=30):
     n = M.shape[0]
+    index = _diag_index(blocks)
     for _ in range(iters):
-        X = np.eye(n) - M @ _delta(structure, blocks, q, R)
+        X = np.eye(n) - M @ _delta(structure, blocks, q, R, index)
         try:
             Xi = np.linalg.inv(X)
         except np.linalg.LinAlgError:

@@ -31,6 +31,63 @@ def _blocks(structure):
     ]
 
 
+class _Index:
+    """Vectorised per-block reductions of the power iteration (blocks are contiguous segments)."""
+
+    def __init__(self, structure: BlockStructure):
+        kinds = [b.kind for b in structure.blocks]
+        self.real = np.array([k == "real" for k in kinds])
+        self.full = np.array([k == "full" for k in kinds])
+        rs = [structure.row_slice(i) for i in range(len(kinds))]
+        cs = [structure.col_slice(i) for i in range(len(kinds))]
+        self.r_start = np.array([r.start for r in rs])
+        self.c_start = np.array([c.start for c in cs])
+        self.r_blk = np.concatenate([np.full(r.stop - r.start, i) for i, r in enumerate(rs)])
+        self.c_blk = np.concatenate([np.full(c.stop - c.start, i) for i, c in enumerate(cs)])
+        # scalar blocks: aligned element pairs (row index, column index) and their block
+        sc = [i for i, k in enumerate(kinds) if k != "full"]
+
+        def cat(parts):
+            return np.concatenate(parts) if parts else np.zeros(0, int)
+
+        self.s_r = cat([np.arange(rs[i].start, rs[i].stop) for i in sc])
+        self.s_c = cat([np.arange(cs[i].start, cs[i].stop) for i in sc])
+        self.s_blk = cat([np.full(rs[i].stop - rs[i].start, i) for i in sc])
+        self.nb = len(kinds)
+        self.nw, self.nz = structure.shape
+
+    def sq_r(self, x):
+        return np.bincount(self.r_blk, weights=np.abs(x) ** 2, minlength=self.nb)
+
+    def sq_c(self, x):
+        return np.bincount(self.c_blk, weights=np.abs(x) ** 2, minlength=self.nb)
+
+    def inner(self, x, y):
+        """``x_i^H y_i`` per scalar block (``x`` in the row space, ``y`` in the column space)."""
+        p = np.conj(x[self.s_r]) * y[self.s_c]
+        return (np.bincount(self.s_blk, weights=p.real, minlength=self.nb)
+                + 1j * np.bincount(self.s_blk, weights=p.imag, minlength=self.nb))
+
+    def scatter_z(self, coef, w, a):
+        """Column-space vector: ``coef_i w_i`` on scalar blocks, ``coef_i a_i`` on full blocks."""
+        z = coef[self.c_blk] * a
+        z[self.s_c] = coef[self.s_blk] * w[self.s_r]
+        return z
+
+    def scatter_b(self, coef, a, w):
+        """Row-space vector: ``coef_i a_i`` on scalar blocks, ``coef_i w_i`` on full blocks."""
+        b = coef[self.r_blk] * w
+        b[self.s_r] = coef[self.s_blk] * a[self.s_c]
+        return b
+
+
+def _q_update(q, ratio, step):
+    """Young-Doyle real-gain update ``sat(sign(q) ||b_i|| / ||a_i|| + kappa Re(w_i^H a_i))``."""
+    sg = np.where(q >= 0, 1.0, -1.0)
+    x = sg * ratio + step
+    return x / np.maximum(np.abs(x), 1.0)
+
+
 def best_from_q(M, structure: BlockStructure, Q, all_complex=None):
     """Best verified ``(lower, delta)`` from a structured direction ``Q`` (or ``(0, None)``)."""
     if all_complex is None:
@@ -105,50 +162,36 @@ def power_iteration(
     b /= max(np.linalg.norm(b), _TINY)
     w /= max(np.linalg.norm(w), _TINY)
     kappa = max(nw, 1) / 4.0
-    q = {}
+    ix = _Index(structure)
     a = M @ b
     a /= max(np.linalg.norm(a), _TINY)
-    for i, (kind, rs, cs) in enumerate(blocks):
-        if kind == "real":
-            num = np.real(np.vdot(a[cs], b[rs]))
-            q[i] = float(np.clip(num / max(np.vdot(a[cs], a[cs]).real, _TINY), -1, 1))
+    # real-block gains q (one per block; unused entries for complex / full blocks)
+    num = np.real(ix.inner(b, a))  # Re(a_i^H b_i)
+    q = np.clip(num / np.maximum(ix.sq_c(a), _TINY), -1, 1)
     beta_old = 0.0
-    z = np.zeros(nz, complex)
     for _ in range(maxiter):
         a = M @ b
         beta_a = np.linalg.norm(a)
         if beta_a == 0:
             break
         a /= beta_a
-        for i, (kind, rs, cs) in enumerate(blocks):
-            ai, wi = a[cs], w[rs]
-            if kind == "real":
-                na = max(np.linalg.norm(ai), _TINY)
-                sg = 1.0 if q[i] >= 0 else -1.0
-                q[i] = _sat(sg * np.linalg.norm(b[rs]) / na + kappa * np.real(np.vdot(wi, ai)))
-                z[cs] = q[i] * wi
-            elif kind == "complex":
-                c = np.vdot(wi, ai)
-                z[cs] = (c / max(abs(c), _TINY)) * wi
-            else:
-                z[cs] = (np.linalg.norm(wi) / max(np.linalg.norm(ai), _TINY)) * ai
+        na = np.maximum(np.sqrt(ix.sq_c(a)), _TINY)
+        c = ix.inner(w, a)  # w_i^H a_i on scalar blocks
+        q = _q_update(q, np.sqrt(ix.sq_r(b)) / na, kappa * np.real(c))
+        coef = np.where(ix.real, q, c / np.maximum(np.abs(c), _TINY))
+        coef = np.where(ix.full, np.sqrt(ix.sq_r(w)) / na, coef)
+        z = ix.scatter_z(coef, w, a)
         w = Mh @ z
         beta_w = np.linalg.norm(w)
         if beta_w == 0:
             break
         w /= beta_w
-        for i, (kind, rs, cs) in enumerate(blocks):
-            ai, wi = a[cs], w[rs]
-            if kind == "real":
-                na = max(np.linalg.norm(ai), _TINY)
-                sg = 1.0 if q[i] >= 0 else -1.0
-                q[i] = _sat(sg * np.linalg.norm(b[rs]) / na + kappa * np.real(np.vdot(wi, ai)))
-                b[rs] = q[i] * ai
-            elif kind == "complex":
-                c = np.vdot(ai, wi)
-                b[rs] = (c / max(abs(c), _TINY)) * ai
-            else:
-                b[rs] = (np.linalg.norm(ai) / max(np.linalg.norm(wi), _TINY)) * wi
+        c = ix.inner(w, a)
+        q = _q_update(q, np.sqrt(ix.sq_r(b)) / na, kappa * np.real(c))
+        c2 = np.conj(c)  # a_i^H w_i
+        coef = np.where(ix.real, q, c2 / np.maximum(np.abs(c2), _TINY))
+        coef = np.where(ix.full, na / np.maximum(np.sqrt(ix.sq_r(w)), _TINY), coef)
+        b = ix.scatter_b(coef, a, w)
         nb = np.linalg.norm(b)
         if nb == 0:
             break
@@ -157,6 +200,7 @@ def power_iteration(
         if abs(beta - beta_old) <= tol * beta:
             break
         beta_old = beta
+    q = {i: float(q[i]) for i, (kind, _, _) in enumerate(blocks) if kind == "real"}
     # extract Q
     Q = np.zeros((nw, nz), complex)
     for i, (kind, rs, cs) in enumerate(blocks):

@@ -10,11 +10,21 @@ Delta). :func:`mu` returns a :class:`MuResult` with
 * ``lower``: certified by a structured ``delta`` with ``||delta|| = 1/lower`` and
   ``I - M delta`` singular to rounding.
 
-Upper-bound stages (:mod:`mulft.upper_bound`): closed forms, Osborne balancing, the D-G LMI as a
-generalised eigenvalue problem solved by Dinkelbach iteration (:mod:`mulft.lmi`). Lower-bound
-stages (:mod:`mulft.lower_bound`): closed forms, mixed power iteration with warm starts and
-restarts, coordinate search over real blocks. Refinement stops when ``upper <= (1 + tol) lower``
-(``converged=True``) or when no stage improves / time runs out (``converged=False``).
+Upper-bound stages (:mod:`mulft.upper_bound`): closed forms, Osborne balancing, the D-G descent
+(only where the LMI is large or skipped), the D-G LMI as a generalised eigenvalue problem solved
+by Dinkelbach iteration (:mod:`mulft.lmi_ipm`, Clarabel fallback in :mod:`mulft.lmi`); on large
+LMIs the iteration stops once a step gains less than ``tol``. Lower-bound stages: closed forms,
+mixed power iteration with warm starts, restarts and a start from the upper bound's worst
+direction (:mod:`mulft.lower_bound`), gain-based search over the scalar blocks
+(:mod:`mulft.gain_lower_bound`), then a local eigenvalue ascent over the real parameters and the
+complex phases from the best candidates and random directions (:mod:`mulft.lower_local`);
+coordinate search as a fallback. Refinement stops when ``upper <= (1 + tol) lower``
+(``converged=True``) or when no stage improves / time runs out (``converged=False``);
+``MuResult.info`` names the stages that produced each bound.
+
+Performance note: the stages are dominated by many small dense factorisations. On a busy
+multi-core machine a multi-threaded BLAS makes them many times slower (measured 7x for a 16x16
+problem on the shared 2-core VM); run with ``OPENBLAS_NUM_THREADS=1`` (or threadpoolctl) there.
 """
 
 from __future__ import annotations
@@ -28,9 +38,15 @@ from .blocks import BlockStructure
 from .certificates import check_matrix, verify_lower, verify_upper
 from .gain_lower_bound import gain_lower_bound
 from .lower_bound import exact_lower, power_iteration, real_coordinate_search
+from .lower_local import local_lower_polish
+from .scalings import blas_threads as _blas_threads
 from .upper_bound import upper_bound_stages
 
 __all__ = ["mu", "MuResult", "mu_upper_bound", "mu_lower_bound", "verify_upper", "verify_lower"]
+
+_POLISH_STARTS = 3  # best distinct verified candidates given to the local ascent
+_POLISH_RANDOM = 2  # random structured start directions after those
+_GAIN_FIRST = True  # gain-based search before the local ascent (its results are polished)
 
 
 def _cjson(a):
@@ -76,6 +92,11 @@ class MuResult:
         Opaque warm-start state (scalings, power-iteration vectors) for the next call.
     stages : list
         ``(stage, value)`` history.
+    info : dict
+        ``upper_stage`` / ``lower_stage`` (the stages that produced the bounds), ``lmi_stop``
+        (why the LMI stopped: ``"converged"``, ``"small_gain"`` -- one Dinkelbach step gained less
+        than ``tol``, ``"skipped"`` -- the bounds had met or no LMI was asked for, ...),
+        ``n_sdp``, ``n_newton``, ``n_eval_descent``.
     """
 
     upper: float
@@ -94,6 +115,7 @@ class MuResult:
     warm: dict = field(default_factory=dict, repr=False)
     stages: list = field(default_factory=list, repr=False)
     tol: float = 1e-4
+    info: dict = field(default_factory=dict, repr=False)
 
     @property
     def D_r(self):
@@ -126,6 +148,8 @@ class MuResult:
             "D_c": _cjson(self.D_c),
             "G": _cjson(self.G),
             "delta": _cjson(self.delta),
+            "info": {k: (v if isinstance(v, (str, bool)) else int(v) if isinstance(v, (int, np.integer))
+                         else float(v)) for k, v in self.info.items()},
         }
 
 
@@ -136,23 +160,47 @@ def _check_opts(tol, max_time):
         raise ValueError(f"max_time must be a positive number of seconds, got {max_time!r}")
 
 
-def _lower_stages(M, structure, warm, rng, restarts, deadline, target, upper=None):
+def _ub_direction(M, D_r, D_c, G):
+    """Top generalised eigenvector of the upper-bound pencil ``(A, D_r)``: the worst direction."""
+    try:
+        A = M.conj().T @ D_c @ M
+        if G is not None:
+            GM = G @ M
+            A = A + 1j * (GM - GM.conj().T)
+        Li = np.linalg.inv(np.linalg.cholesky(0.5 * (D_r + D_r.conj().T)))
+        C = Li @ A @ Li.conj().T
+        _, V = np.linalg.eigh(0.5 * (C + C.conj().T))
+        x = Li.conj().T @ V[:, -1]
+        return x / max(np.linalg.norm(x), 1e-300)
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+
+
+def _lower_stages(M, structure, warm, rng, restarts, deadline, target, upper=None, ub_dir=None,
+                  polish=False):
     """Run lower-bound stages; return (lower, delta, method, state)."""
     best, bdelta, meth = 0.0, None, "none"
     state = {}
     ex = exact_lower(M, structure)
     if ex is not None:
         return ex[0], ex[1], "exact", state
+    cands = []
     starts = []
     if warm and warm.get("b") is not None:
         starts.append((warm["b"], warm["w"]))
+    if ub_dir is not None:
+        starts.append((ub_dir, ub_dir))
     starts.append((None, None))
     for _ in range(restarts):
         starts.append("random")
     gen = np.random.default_rng(rng)
     nw = structure.shape[0]
+
+    def late():
+        return deadline is not None and time.perf_counter() > deadline
+
     for k, st in enumerate(starts):
-        if deadline is not None and time.perf_counter() > deadline and k > 0:
+        if late() and k > 0:
             break
         if st == "random":
             v = gen.standard_normal(nw) + 1j * gen.standard_normal(nw)
@@ -162,26 +210,66 @@ def _lower_stages(M, structure, warm, rng, restarts, deadline, target, upper=Non
         lb, dl, s = power_iteration(M, structure, b0=b0, w0=w0, rng=gen)
         if k == 0 or lb > best:
             state = s
+        if dl is not None:
+            cands.append((lb, dl))
         if lb > best:
             best, bdelta, meth = lb, dl, "power"
         if best >= target:
             break
-    if any(b.is_real for b in structure.blocks) and best < target and upper is not None:
-        if deadline is None or time.perf_counter() < deadline:
-            lb, dl = gain_lower_bound(M, structure, best, upper, rng=gen, deadline=deadline)
-            if lb > best and dl is not None:
-                best, bdelta, meth = lb, dl, "gain"
     n_real = sum(b.is_real for b in structure.blocks)
-    if n_real and best < target and n_real <= 8:
-        for _ in range(2 if n_real < len(structure) else 4):
-            if deadline is not None and time.perf_counter() > deadline:
+
+    def polish_from(cands, n_random):
+        nonlocal best, bdelta, meth
+        # close the real loop: local ascent from the best distinct candidates, then random starts
+        cands = sorted(cands, key=lambda c: -c[0])
+        seen, todo = [], []
+        for lb, dl in cands:
+            if all(abs(lb - v) > 1e-9 * max(lb, 1e-300) for v in seen):
+                seen.append(lb)
+                todo.append(("delta", dl))
+            if len(todo) >= _POLISH_STARTS:
                 break
-            sweeps = int(max(2, min(30, 120 // max(n_real, 1))))
-            lb, dl = real_coordinate_search(M, structure, rng=gen, sweeps=sweeps)
+        todo += [("Q", structure.sample(gen, radius=1.0)) for _ in range(n_random)]
+        for kind, arr in todo:
+            if late() or best >= target:
+                break
+            lb, dl = (local_lower_polish(M, structure, arr) if kind == "delta"
+                      else local_lower_polish(M, structure, Q=arr))
+            if lb > best and dl is not None:
+                best, bdelta, meth = lb, dl, "local"
+
+    if n_real and best < target and upper is not None and not late() and _GAIN_FIRST:
+        lb, dl = gain_lower_bound(M, structure, best, upper, rng=gen, deadline=deadline)
+        if dl is not None:
+            cands.append((lb, dl))
             if lb > best:
-                best, bdelta, meth = lb, dl, "coordinate"
-            if best >= target:
-                break
+                best, bdelta, meth = lb, dl, "gain"
+    if polish and n_real and best < target:
+        polish_from(cands, _POLISH_RANDOM)
+    # fallbacks when nothing was found: gain-based search, coordinate search (their results are
+    # polished too)
+    if n_real and best == 0 and upper is not None and not late():
+        extra = []
+        if not _GAIN_FIRST:
+            lb, dl = gain_lower_bound(M, structure, best, upper, rng=gen, deadline=deadline)
+            if dl is not None:
+                extra.append((lb, dl))
+                if lb > best:
+                    best, bdelta, meth = lb, dl, "gain"
+        if best < target and n_real <= 8:
+            for _ in range(2 if n_real < len(structure) else 4):
+                if late():
+                    break
+                sweeps = int(max(2, min(30, 120 // max(n_real, 1))))
+                lb, dl = real_coordinate_search(M, structure, rng=gen, sweeps=sweeps)
+                if dl is not None:
+                    extra.append((lb, dl))
+                    if lb > best:
+                        best, bdelta, meth = lb, dl, "coordinate"
+                if best >= target:
+                    break
+        if polish and extra and best < target:
+            polish_from(extra, 0)
     return best, bdelta, meth, state
 
 
@@ -198,6 +286,7 @@ def mu(
     rng=0,
     restarts: int = 4,
     solver: str = "ipm",
+    threads: int | None = 1,
 ) -> MuResult:
     """Certified bounds on the structured singular value of a matrix.
 
@@ -224,7 +313,11 @@ def mu(
         Random restarts of the power iteration when the gap is open.
     solver : {"ipm", "clarabel"}
         SDP solver inside the Dinkelbach iteration: the structured barrier method of
-        :mod:`mulft.lmi` (default, falls back to Clarabel on failure) or Clarabel.
+        :mod:`mulft.lmi_ipm` (default, falls back to Clarabel on failure) or Clarabel.
+    threads : int or None
+        BLAS threads while ``mu`` runs (through ``threadpoolctl`` when it is installed; restored
+        afterwards). Default 1: the stages are many small factorisations, which multi-threaded
+        OpenBLAS slows down (7x measured on a busy 2-core machine). ``None`` leaves BLAS alone.
 
     Returns
     -------
@@ -247,7 +340,14 @@ def mu(
     _check_opts(tol, max_time)
     if solver not in ("ipm", "clarabel"):
         raise ValueError(f"solver must be 'ipm' or 'clarabel', got {solver!r}")
+    if threads is not None and not (isinstance(threads, (int, np.integer)) and threads >= 1):
+        raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
     M = check_matrix(M, structure)
+    with _blas_threads(threads):
+        return _mu(M, structure, tol, warm_start, upper, lower, lmi, max_time, rng, restarts, solver)
+
+
+def _mu(M, structure, tol, warm_start, upper, lower, lmi, max_time, rng, restarts, solver):
     t_start = time.perf_counter()
     deadline = None if max_time is None else t_start + max_time
     timings = {}
@@ -267,7 +367,7 @@ def mu(
     # upper bound
     ub = upper_bound_stages(
         M, structure, lmi=(lmi and upper), warm=warm, deadline=deadline, lower=lo, tol=tol,
-        solver=solver,
+        solver=solver, descent=None if upper else False,
     )
     timings.update(ub["timings"])
     if ub["status"] != "ok":
@@ -278,7 +378,9 @@ def mu(
         t0 = time.perf_counter()
         w2 = dict(warm)
         w2.update(state)
-        lo2, d2, m2, s2 = _lower_stages(M, structure, w2, rng, restarts, deadline, up / (1 + tol), up)
+        ub_dir = _ub_direction(M, ub["D_r"], ub["D_c"], ub["G"]) if ub["D_r"] is not None else None
+        lo2, d2, m2, s2 = _lower_stages(M, structure, w2, rng, restarts, deadline, up / (1 + tol), up,
+                                        ub_dir=ub_dir, polish=True)
         if lo2 > lo:
             lo, delta, lmeth = lo2, d2, m2
             state = s2
@@ -312,6 +414,9 @@ def mu(
         warm=warm_out,
         stages=list(ub["log"]) + [("lower:" + lmeth, float(lo))],
         tol=tol,
+        info={"upper_stage": ub["method"], "lower_stage": lmeth,
+              "lmi_stop": ub.get("lmi_stop", "skipped"), "n_sdp": int(ub.get("n_sdp", 0)),
+              "n_newton": int(ub.get("n_newton", 0)), "n_eval_descent": int(ub.get("n_eval_descent", 0))},
     )
 
 

@@ -33,7 +33,7 @@ import numpy as np
 
 from .blocks import BlockStructure
 
-__all__ = ["ScalingBasis", "scaling_basis", "osborne"]
+__all__ = ["ScalingBasis", "scaling_basis", "osborne", "blas_threads"]
 
 
 def _herm_basis(k: int) -> np.ndarray:
@@ -124,12 +124,17 @@ class ScalingBasis:
         self.EG = np.array(eg, dtype=complex).reshape(-1, nw, nz)
         self.n_d = self.Er.shape[0]
         self.n_g = self.EG.shape[0]
-        # real/imaginary parts as 2-D arrays: assembly is then one real BLAS product
+        # real/imaginary parts as sparse 2-D arrays (each basis matrix has at most two non-zeros):
+        # assembly and the adjoint (gradients) are then sparse products, O(n_params)
         def flat(E):
+            import scipy.sparse as sp
+
             E2 = E.reshape(E.shape[0], E.shape[1] * E.shape[2])
-            return E2.real.copy(), E2.imag.copy()
+            return sp.csr_matrix(E2.real), sp.csr_matrix(E2.imag)
 
         self._er2, self._ec2, self._eg2 = flat(self.Er), flat(self.Ec), flat(self.EG)
+        self._er2t, self._ec2t, self._eg2t = (
+            tuple(a.T.tocsr() for a in e) for e in (self._er2, self._ec2, self._eg2))
         self._er_norm2 = np.einsum("pij,pij->p", self.Er.conj(), self.Er).real
         self._ec_norm2 = np.einsum("pij,pij->p", self.Ec.conj(), self.Ec).real
         self._eg_norm2 = np.einsum("pij,pij->p", self.EG.conj(), self.EG).real
@@ -144,19 +149,19 @@ class ScalingBasis:
     @staticmethod
     def _comb(v, parts, shape):
         v = np.asarray(v, float)
-        re, im = parts
-        return (v @ re + 1j * (v @ im)).reshape(shape)
+        re_t, im_t = parts
+        return (re_t @ v + 1j * (im_t @ v)).reshape(shape)
 
     def D_r(self, x) -> np.ndarray:
-        return self._comb(x, self._er2, (self.nw, self.nw))
+        return self._comb(x, self._er2t, (self.nw, self.nw))
 
     def D_c(self, x) -> np.ndarray:
-        return self._comb(x, self._ec2, (self.nz, self.nz))
+        return self._comb(x, self._ec2t, (self.nz, self.nz))
 
     def G(self, y) -> np.ndarray:
         if self.n_g == 0:
             return np.zeros((self.nw, self.nz), dtype=complex)
-        return self._comb(y, self._eg2, (self.nw, self.nz))
+        return self._comb(y, self._eg2t, (self.nw, self.nz))
 
     # --- projection onto the structure ----------------------------------------------------
     def project_d(self, D_r, D_c=None) -> np.ndarray:
@@ -212,6 +217,30 @@ class ScalingBasis:
                 Sr[rs, rs] = np.eye(b.rows) * d**p
                 Sc[cs, cs] = np.eye(b.cols) * d**p
         return Sr, Sc
+
+
+def blas_threads(n: int | None = 1):
+    """Context manager limiting BLAS threads to ``n`` while the mu stages run.
+
+    The stages are many small dense factorisations; on a busy multi-core machine multi-threaded
+    OpenBLAS makes them several times slower (scipy's L-BFGS-B and triangular solves stalled for
+    milliseconds per call on the shared 2-core VM). Uses ``threadpoolctl`` when installed (the
+    previous limits are restored on exit); a no-op when it is absent or ``n`` is None.
+
+    Examples
+    --------
+    >>> with blas_threads(1):
+    ...     pass
+    """
+    import contextlib
+
+    if n is None:
+        return contextlib.nullcontext()
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        return contextlib.nullcontext()
+    return threadpool_limits(limits=int(n), user_api="blas")
 
 
 @lru_cache(maxsize=64)

@@ -11,12 +11,14 @@ certify on the *original* M in float64 and only that number is kept. Stages:
 3. ``osborne``: block Osborne balancing (:func:`mulft.scalings.osborne`).
 4. ``descent``: smoothed L-BFGS descent on ``lambda_max`` of the pencil over D (as ``C^2``) and
    G (:func:`mulft.descent.dg_descent`), on the balanced matrix below; the fast D-G bound
-   (used alone when ``lmi=False``) and the warm start of the LMI.
+   (used alone when ``lmi=False``) and the warm start of large LMIs (:func:`lmi_is_large`);
+   skipped for small LMIs, where the Dinkelbach iteration alone is cheaper.
 5. ``lmi``: Dinkelbach iteration (own structured barrier solver ``solver="ipm"``, falling back
    to Clarabel; or Clarabel throughout with ``solver="clarabel"``) on the D-G GEVP
    (:func:`mulft.lmi.dinkelbach`) on the balanced, normalised ``M~ = S_c M S_r^-1 / s``
    (``S = D_start^(1/2)``), started from the best scalings so far or from a warm start; the
-   result is mapped back (``D = S D~ S``, ``G = s S_r G~ S_c``).
+   result is mapped back (``D = S D~ S``, ``G = s S_r G~ S_c``). After a descent warm start on
+   a large LMI the iteration stops once a step gains less than ``tol`` on ``beta^2``.
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ from .descent import dg_descent
 from .lmi import dinkelbach, dinkelbach_ipm
 from .scalings import osborne, scaling_basis
 
-__all__ = ["upper_bound_stages"]
+__all__ = ["upper_bound_stages", "lmi_is_large"]
 
 
 class _Best:
@@ -95,6 +97,37 @@ def exact_upper(M, structure: BlockStructure):
     return val, None, "exact:real_eigenvalue"
 
 
+def lmi_is_large(structure: BlockStructure) -> bool:
+    """True when the D-G LMI has many parameters per row of Delta (large repeated blocks).
+
+    The barrier solver's Newton step costs ``O(m^2 n + m^3)`` for ``m`` scaling parameters and
+    ``n`` rows; with only 1x1 (or small repeated) blocks ``m <= 2 n`` and the LMI is cheap, with a
+    ``k x k`` repeated real block ``m`` grows like ``2 k^2``.
+
+    Examples
+    --------
+    >>> from mulft.blocks import BlockStructure, RealScalar, ComplexScalar
+    >>> lmi_is_large(BlockStructure([RealScalar("a"), ComplexScalar("b")]))
+    False
+    >>> lmi_is_large(BlockStructure([RealScalar("q", 20), ComplexScalar("b")]))
+    True
+    """
+    basis = scaling_basis(structure)
+    return basis.n_d + basis.n_g > 4 * basis.nw + 40
+
+
+def _lmi_stop_rtol(tol: float, large_warm: bool) -> float:
+    """Relative gain on ``lambda = beta^2`` below which the Dinkelbach iteration stops.
+
+    Large LMIs warm-started by the descent: ``tol`` (a step that gains less than ``tol`` cannot
+    change the convergence verdict). Otherwise ``1e-4 tol`` clipped to ``[1e-8, 1e-3]``: 1e-8 at
+    the default ``tol = 1e-4`` (the optimal D-G bound to ~1e-9), coarser only when asked for.
+    """
+    if large_warm:
+        return max(float(tol), 1e-8)
+    return float(np.clip(1e-4 * float(tol), 1e-8, 1e-3))
+
+
 def upper_bound_stages(
     M,
     structure: BlockStructure,
@@ -105,10 +138,22 @@ def upper_bound_stages(
     lower: float = 0.0,
     tol: float = 1e-4,
     solver: str = "ipm",
-    descent: bool = True,
+    descent: bool | None = None,
 ):
-    """Run the upper-bound stages. Returns a dict (beta, D_r, D_c, G, method, status, timings, log)."""
+    """Run the upper-bound stages. Returns a dict (beta, D_r, D_c, G, method, status, timings, log).
+
+    ``descent=None`` (default) runs the descent stage only where it pays: when the LMI is skipped
+    (``lmi=False``) or large (:func:`lmi_is_large`). On small LMIs (1x1 and small repeated blocks)
+    the barrier Dinkelbach iteration from the Osborne scalings is several times cheaper than the
+    descent alone. For large LMIs the descent result warm-starts the Dinkelbach iteration, which
+    then stops as soon as one SDP improves ``lambda = beta^2`` by less than ``tol`` (the polish
+    cannot change the convergence verdict by more than that); ``extra["lmi_stop"]`` says why the
+    LMI stopped and ``method`` which stage produced the bound.
+    """
     basis = scaling_basis(structure)
+    large = lmi_is_large(structure)
+    if descent is None:
+        descent = (not lmi) or large
     best = _Best()
     timings = {}
     status = "ok"
@@ -158,13 +203,14 @@ def upper_bound_stages(
         return certified_upper(M, structure, Sr @ Drt @ Sr, Sc @ Dct @ Sc, s * (Sr @ Gt @ Sc))
 
     extra = {}
+    warm_started = False
     if descent:
         t2 = time.perf_counter()
         try:
             des = dg_descent(Ms, structure, x0, y0, deadline=deadline)
-            if np.isfinite(des["lam"]):
-                x0, y0 = des["x"], des["y"]
-                best.offer(*back(x0, y0), "descent")
+            if np.isfinite(des["lam"]) and best.offer(*back(des["x"], des["y"]), "descent"):
+                x0, y0 = des["x"], des["y"]  # the LMI starts from the descent only if it helped
+                warm_started = True
             extra["n_eval_descent"] = des["n_eval"]
         except (np.linalg.LinAlgError, ValueError, FloatingPointError) as exc:  # never surface
             status = f"descent_failed: {type(exc).__name__}"
@@ -173,8 +219,13 @@ def upper_bound_stages(
         return _pack(best, status, timings, extra=extra)
     t2 = time.perf_counter()
     if solver == "ipm":
-        res = dinkelbach_ipm(Ms, structure, x0, y0, deadline=deadline,
-                             gap_tol0=1e-7 if "upper_descent" in timings else 1e-4)
+        try:
+            res = dinkelbach_ipm(Ms, structure, x0, y0, deadline=deadline,
+                                 gap_tol0=1e-6 if warm_started else 1e-4,
+                                 stop_rtol=_lmi_stop_rtol(tol, large and warm_started))
+        except (np.linalg.LinAlgError, ValueError, FloatingPointError) as exc:  # never surface
+            res = {"x": x0, "y": y0, "lam": np.inf, "n_sdp": 0, "n_newton": 0, "stop": "exception",
+                   "status": f"solver_failed: {type(exc).__name__}"}
         if res["status"].startswith("solver_failed"):
             # fall back to Clarabel from the best point reached
             res2 = dinkelbach(Ms, structure, res["x"], res["y"], deadline=deadline)
@@ -187,6 +238,7 @@ def upper_bound_stages(
     if res["status"] != "ok" and res["status"] != "max_iter":
         status = res["status"]
     extra["n_sdp"] = res["n_sdp"]
+    extra["lmi_stop"] = res.get("stop", res["status"])
     extra["n_newton"] = res.get("n_newton", 0)
     return _pack(best, status, timings, extra=extra)
 

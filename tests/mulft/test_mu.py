@@ -242,3 +242,14 @@ def test_warm_start_reuses_scalings():
     r1 = mu(M + 1e-4 * _cplx(rng, 6, 6), s, warm_start=r0.warm)
     assert r1.lower <= r1.upper and r1.verified_upper
     assert r1.upper == pytest.approx(r0.upper, rel=1e-3)
+
+
+# --- rank-one M: closed-form mixed mu (both bounds exact) ----------------------------------
+@pytest.mark.parametrize("seed, n, n_real", [(0, 5, 3), (3, 6, 2)])
+def test_rank_one_mixed_mu_closed_form(seed, n, n_real):
+    from test_lower_bound import _rank_one
+
+    M, s, ref = _rank_one(seed, n, n_real)
+    r = mu(M, s, tol=1e-7)
+    _check(r, M, s)
+    assert r.upper == pytest.approx(ref, rel=1e-7) and r.lower == pytest.approx(ref, rel=1e-7)

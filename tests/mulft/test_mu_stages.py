@@ -7,7 +7,7 @@ from mulft import BlockStructure, ComplexFull, ComplexScalar, RealScalar
 from mulft.certificates import certified_upper, verify_lower
 from mulft.descent import dg_descent
 from mulft.gain_lower_bound import gain_lower_bound
-from mulft.lmi import _units
+from mulft.lmi_ipm import _units
 from mulft.mu import mu
 from mulft.scalings import scaling_basis
 
