@@ -17,3 +17,4 @@ from .stability import *  # noqa: F403
 from .crossing import *  # noqa: F403
 from .intervals import *  # noqa: F403
 from .skewed import *  # noqa: F403
+from .dg_feasibility import *  # noqa: F403

@@ -104,18 +104,21 @@ def _neg_def(x, d):
     return bool(lam < 0), float(lam)
 
 
-def hamiltonian_crossings(a, b_w, c_z, d_zw, dd, g, beta, *, rtol=1e-6) -> np.ndarray:
+def hamiltonian_crossings(a, b_w, c_z, d_zw, dd, g, beta, *, rtol=1e-6, floor=1e-3) -> np.ndarray:
     """Frequencies ``w >= 0`` (rad/s) where ``det Phi(w) = 0`` for fixed ``(D_r, D_c), G, beta``.
 
     ``dd`` is ``(D_r, D_c)`` (``D_r`` is ``nw x nw``, ``D_c`` is ``nz x nz``; both the same ``D``
     for square structures) and ``G`` is ``nw x nz``, as in :class:`mulft.MuResult`.
-    Raises ValueError when ``R = Phi(inf)`` is singular (then perturb ``beta``).
+    An eigenvalue ``ev`` of H counts as imaginary when ``|Re ev| <= rtol max(|ev|, floor ||H||_1)``
+    (generous: an extra frequency only shortens an interval). Raises ValueError when
+    ``R = Phi(inf)`` is singular (then perturb ``beta``).
     """
     nx = a.shape[0]
     if nx == 0:
         return np.zeros(0)
     d_r, d_c = (np.asarray(x, complex) for x in dd)
     g = np.asarray(g, complex)
+    lc = None
     if d_r.shape == d_c.shape and np.allclose(d_r, d_c, rtol=0, atol=0):
         # congruence with D = L L^H (exact): D -> I, G -> L^-1 G L^-H, Bw -> Bw L^-H,
         # Cz -> L^H Cz, Dzw -> L^H Dzw L^-H; the crossings are unchanged, the conditioning is not
@@ -132,7 +135,13 @@ def hamiltonian_crossings(a, b_w, c_z, d_zw, dd, g, beta, *, rtol=1e-6) -> np.nd
             d_r = d_c = np.eye(d_r.shape[0], dtype=complex)
     r = _phi(d_zw.astype(complex), (d_r, d_c), g, beta)
     r = (r + r.conj().T) / 2
-    if np.linalg.cond(r) > 1e12:
+    if lc is not None:
+        # D = I after the congruence: R is singular when an eigenvalue is tiny against that
+        # unit scale (a large G may give huge eigenvalues, which R^-1 handles fine; inaccurate
+        # eigenvalues of H only add crossing candidates, i.e. shorter intervals)
+        if np.abs(np.linalg.eigvalsh(r)).min() < 1e-9 * beta**2:
+            raise ValueError("Phi(inf) is singular at this level")
+    elif np.linalg.cond(r) > 1e12:
         raise ValueError("Phi(inf) is singular at this level")
     q = c_z.conj().T @ d_c @ c_z
     s = c_z.conj().T @ (d_c @ d_zw - 1j * g.conj().T)
@@ -144,7 +153,7 @@ def hamiltonian_crossings(a, b_w, c_z, d_zw, dd, g, beta, *, rtol=1e-6) -> np.nd
     ])
     ev = np.linalg.eigvals(h)
     scale = max(np.linalg.norm(h, 1), 1e-300)
-    on_axis = np.abs(ev.real) <= rtol * np.maximum(np.abs(ev), 1e-3 * scale)
+    on_axis = np.abs(ev.real) <= rtol * np.maximum(np.abs(ev), floor * scale)
     w = ev[on_axis].imag  # s = j w; negative w belong to Phi(-w), a different problem
     w = np.abs(w[w > -rtol * scale])
     return np.unique(w)

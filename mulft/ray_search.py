@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .crossing import Crossing, _json_float, close_blocks, plant_blocks, real_crossings
+from .crossing import Crossing, _json_float, close_blocks, closed_loop_a, plant_blocks, real_crossings
 
 __all__ = ["RaySearchResult", "real_ray_search"]
 
@@ -78,7 +78,8 @@ def _corners(m, cap, rng):
 
 
 def real_ray_search(sys, *, scaled=None, starts=None, n_random=8, max_corners=64, rng=0,
-                    xtol=1e-5, max_evals=2000, method="auto") -> RaySearchResult:
+                    xtol=1e-5, max_evals=2000, method="auto", n_starts=4,
+                    screen=True) -> RaySearchResult:
     """Smallest destabilising perturbation of a purely real structure (free frequency).
 
     The frequency is never gridded: for a direction ``u`` of the scaled blocks (and values
@@ -101,6 +102,23 @@ def real_ray_search(sys, *, scaled=None, starts=None, n_random=8, max_corners=64
         Corners of the box tried (all of them when ``2**n <= max_corners``).
     xtol : float
         Final step of the pattern search (normalised units).
+    max_evals : int
+        Budget of exact crossing solves.
+    method : str
+        Passed to :func:`real_crossings`.
+    n_starts : int
+        Best starting points refined by the pattern search (duplicates skipped).
+    screen : bool
+        Pattern-search trial points are first checked by one eigenvalue solve of the model at
+        the current best size (both signs); only those unstable there get an exact crossing.
+
+    Notes
+    -----
+    Cost control (the exact crossings dominate): one solve gives the crossings of both signs of
+    ``t``, so ``u`` and ``-u`` share it; evaluations are cached per point (pattern steps revisit
+    points, and steps clipped at the box edge repeat them); the screen above rejects most
+    non-improving trial points with an eigenvalue solve; a successful move is repeated first
+    with a doubled step.
 
     Returns
     -------
@@ -121,6 +139,18 @@ def real_ray_search(sys, *, scaled=None, starts=None, n_random=8, max_corners=64
     n_evals = 0
     best = [np.inf, None, None]  # alpha, x, crossing
 
+    cache = {}
+
+    def canonical(x):
+        """``(theta, u)`` with ``u`` signed so its first non-negligible entry is positive: ``u`` and
+        ``-u`` span the same ray, and one exact solve returns the crossings of both signs."""
+        x = x.copy()
+        if ns:
+            nz = np.flatnonzero(np.abs(x[nf:]) > 1e-12)
+            if nz.size and x[nf + nz[0]] < 0:
+                x[nf:] = -x[nf:]
+        return x
+
     def evaluate(x):
         nonlocal n_evals
         theta, u = x[:nf], x[nf:]
@@ -138,18 +168,45 @@ def real_ray_search(sys, *, scaled=None, starts=None, n_random=8, max_corners=64
         d0 = st2.delta(dict(zip(scaled, u / un)))
         n_evals += 1
         res = real_crossings(a2, b2, c2, d2, d0, method=method, check_crossing=False)
-        cr = res.first("positive")
+        cr = res.first("both")  # t of either sign: the rays +u and -u in one solve
         if cr is None:
             return np.inf, None
-        return cr.t, cr
+        return abs(cr.t), cr
 
-    def consider(x):
+    def unstable_before(x, level):
+        """Cheap screen: is the model unstable at ``+-level u`` (so the crossing is below it)?"""
+        for sg in (1.0, -1.0):
+            vals = dict(zip(fixed, x[:nf]))
+            vals.update(zip(scaled, sg * level * x[nf:]))
+            try:
+                acl = closed_loop_a(a, b_w, c_z, d_zw, st.delta(vals))
+            except ValueError:
+                return True
+            if np.max(np.linalg.eigvals(acl).real) >= 0:
+                return True
+        return False
+
+    def consider(x, screen=None):
+        """Crossing size at ``x`` (projected on the box, ``u`` normalised), cached. With
+        ``screen``: skip the exact solve (return inf) when the model is stable at ``+-screen u``
+        -- the crossing can then only lie below ``screen`` if the eigenvalue re-crosses, which a
+        pattern-search step may miss (the result stays a verified upper bound)."""
         x = np.clip(np.asarray(x, float), -1, 1)
         if ns:
             un = np.max(np.abs(x[nf:]))
             if un > 0:
                 x[nf:] /= un
+        x = canonical(x)
+        key = tuple(np.round(x, 12).tolist())
+        if key in cache:
+            return cache[key][0], x
+        if screen is not None and np.isfinite(screen) and not unstable_before(x, screen):
+            return np.inf, x
         val, cr = evaluate(x)
+        cache[key] = (val, cr)
+        if cr is not None and cr.t < 0:  # store the ray with the positive crossing
+            x = x.copy()
+            x[nf:] = -x[nf:]
         if val < best[0]:
             best[0], best[1], best[2] = val, x.copy(), cr
         return val, x
@@ -171,31 +228,35 @@ def real_ray_search(sys, *, scaled=None, starts=None, n_random=8, max_corners=64
         if unknown:
             raise KeyError(f"unknown block name(s) {unknown} in starts; structure has {names}")
         pts.append(np.array([float(np.real(sp.get(n, 0.0))) for n in fixed + scaled]))
-    # with sign flips of u the crossing with t < 0 is a second ray: evaluate both signs
-    vals = []
-    for x in pts:
-        v1, x1 = consider(x)
-        vals.append((v1, x1))
-        if ns:
-            y = x.copy()
-            y[nf:] = -y[nf:]
-            vals.append(consider(y))
+    vals = [consider(x) for x in pts]
     vals.sort(key=lambda p: p[0])
-    for v0, x0 in vals[: min(4, len(vals))]:
+    done = []
+    for v0, x0 in vals[: min(n_starts, len(vals))]:
         if not np.isfinite(v0) or v0 == 0.0:
             continue
+        if any(np.max(np.abs(canonical(x0) - canonical(d))) < 1e-9 for d in done):
+            continue
+        done.append(x0)
         x, fx, h = x0.copy(), v0, 0.25
+        last = None  # the successful move is tried first again, with a doubled step
         while h >= xtol and n_evals < max_evals:
             improved = False
-            for i in range(nf + ns):
-                for sgn in (1.0, -1.0):
-                    y = x.copy()
-                    y[i] = np.clip(y[i] + sgn * h, -1, 1)
-                    fy, y = consider(y)
-                    if fy < fx * (1 - 1e-12):
-                        x, fx, improved = y, fy, True
-                        break
-            if not improved:
+            moves = [(i, sgn) for i in range(nf + ns) for sgn in (1.0, -1.0)]
+            if last is not None:
+                moves.remove(last)
+                moves.insert(0, last)
+            for i, sgn in moves:
+                y = x.copy()
+                y[i] = np.clip(y[i] + sgn * h, -1, 1)
+                fy, y = consider(y, screen=fx * (1 - 1e-9) if screen else None)
+                if fy < fx * (1 - 1e-12):
+                    x, fx, improved = y, fy, True
+                    last = (i, sgn)
+                    break
+            if improved:
+                h = min(2 * h, 0.5) if last is not None and moves[0] == last else h
+            else:
+                last = None
                 h /= 2
     alpha, x, cr = best
     if x is None:

@@ -16,11 +16,17 @@ plant ``(A', Bw', Cz', Dzw')``; stability for all ``||Delta'|| <= 1`` follows fr
    with constant scalings (:mod:`mulft.intervals`).
 
 At one frequency the largest certifiable ``s`` is found by bisection on ``s`` with a D-G
-feasibility SDP (:class:`DGFeasibility`: full Hermitian ``D`` and ``G`` on repeated real
-blocks, Schur-complement form, compiled once per structure with cvxpy parameters, solved by
-Clarabel, re-checked in numpy); the certified margin is the minimum over frequency, and only the
-final ``s`` gets the full interval certification. The frequency is never trusted from a grid: a
-gap point of the interval cover that fails lowers ``s`` at that frequency and the cover restarts.
+feasibility test (:class:`mulft.dg_feasibility.DGFeasibility`: full Hermitian ``D`` and ``G`` on
+repeated real blocks; Clarabel for small structures, warm-started ``lambda_max`` descent for large
+repeated blocks, stored certificates tried first; every certificate re-checked in numpy); the
+certified margin is the minimum over frequency, and only the final ``s`` gets the full interval
+certification. The frequency is never trusted from a grid: a gap point of the interval cover that
+fails lowers ``s`` at that frequency and the cover restarts.
+
+One-sided intervals are certified as a *chain* of pieces ``[a0, a1], [a1, a2], ...`` (each a
+complete certificate of its own, so the union is certified): D-G scalings of one long interval of
+a large repeated block are conservative, those of a short piece next to the previous one are not.
+The chain stops at ``target`` (default: the search value minus ``4 rtol``).
 
 Examples
 --------
@@ -43,11 +49,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .crossing import _json_float, plant_blocks
-from .intervals import AxisCertificate, _first_gap, _gap_probe, _neg_def, _phi, certify_interval
+from .dg_feasibility import DGFeasibility, _balance
+from .intervals import AxisCertificate, _first_gap, _gap_probe, certify_interval
 from .sweep import default_frequency_grid, plant_freqresp
 
 __all__ = ["DGFeasibility", "SkewedCertificate", "certified_skewed_margin", "recenter_plant",
-           "skewed_interval"]
+           "scaled_names", "skewed_interval"]
 
 
 # ----------------------------------------------------------------------------------------------
@@ -95,149 +102,6 @@ def recenter_plant(a, b_w, c_z, d_zw, st, scaled, lo, hi):
     return a2, b2, c2, d2
 
 
-# ----------------------------------------------------------------------------------------------
-# D-G feasibility SDP at one frequency
-# ----------------------------------------------------------------------------------------------
-
-def _balance(m, st, n_iter=20, bound=1e4):
-    """Positive diagonal ``s`` (free inside scalar blocks, one value per full block) with
-    ``diag(s) M diag(s)^-1`` balanced (Osborne); mu and the D-G bound are invariant."""
-    n = m.shape[0]
-    groups = []
-    for i, b in enumerate(st.blocks):
-        idx = np.arange(n)[st.row_slice(i)]
-        groups.extend([[j] for j in idx] if b.is_scalar else [list(idx)])
-    s = np.ones(n)
-    a = np.abs(m) ** 2
-    np.fill_diagonal(a, 0.0)
-    for _ in range(n_iter):
-        for g in groups:
-            rs = float(np.sum((s[g, None] ** 2) * a[g, :] / (s[None, :] ** 2)))
-            cs = float(np.sum(a[:, g] * (s[:, None] ** 2) / (s[None, g] ** 2)))
-            if rs > 0 and cs > 0:
-                s[g] *= (cs / rs) ** 0.25
-        s /= np.exp(np.mean(np.log(s)))
-        s = np.clip(s, 1.0 / bound, bound)  # zero rows/columns would drive s to 0 or inf
-    return s
-
-
-def _svec(x):
-    """Upper triangle, column-major, off-diagonals times sqrt(2) (Clarabel's PSD triangle)."""
-    iu = np.triu_indices(x.shape[0])
-    order = np.lexsort((iu[0], iu[1]))
-    i, j = iu[0][order], iu[1][order]
-    return x[i, j] * np.where(i == j, 1.0, np.sqrt(2.0))
-
-
-def _embed(h):
-    """Real symmetric embedding ``[[X, -Y], [Y, X]]`` of a Hermitian ``h = X + jY``."""
-    return np.block([[h.real, -h.imag], [h.imag, h.real]])
-
-
-def _herm_basis(k):
-    """Real basis of k x k Hermitian matrices."""
-    out = []
-    for i in range(k):
-        e = np.zeros((k, k), complex)
-        e[i, i] = 1
-        out.append(e)
-    for i in range(k):
-        for j in range(i + 1, k):
-            e = np.zeros((k, k), complex)
-            e[i, j] = e[j, i] = 1 / np.sqrt(2)
-            out.append(e)
-            e = np.zeros((k, k), complex)
-            e[i, j], e[j, i] = 1j / np.sqrt(2), -1j / np.sqrt(2)
-            out.append(e)
-    return out
-
-
-class DGFeasibility:
-    """D-G feasibility SDP at level 1, solved directly with Clarabel.
-
-    ``min t`` subject to ``M^H D M + j (G M - M^H G) - D <= t I``, ``D >= eps I``,
-    ``trace D = n``, ``t >= -1``: full Hermitian ``D`` (and ``G`` on real blocks) on repeated
-    scalar blocks, scalar ``D`` on full blocks (square structures only). ``t < 0`` means
-    ``mu(M) < 1``. Each :meth:`solve` balances ``M`` (Osborne, within the commutant), builds the
-    real-embedded cone data without any modelling layer, and re-checks the returned
-    certificate in numpy (``lambda_max(Phi, D) < 0``).
-    """
-
-    def __init__(self, structure, *, eps=1e-5):
-        if not structure.is_square:
-            raise ValueError("DGFeasibility needs a square structure (nw == nz)")
-        self.structure = st = structure
-        n = self.n = st.shape[0]
-        dbas, gbas = [], []
-        for i, b in enumerate(st.blocks):
-            sl = st.row_slice(i)
-            k = sl.stop - sl.start
-            loc = _herm_basis(k) if b.is_scalar else [np.eye(k, dtype=complex)]
-            for e in loc:
-                full = np.zeros((n, n), complex)
-                full[sl, sl] = e
-                dbas.append(full)
-                if b.is_real:
-                    gbas.append(full)
-        self.dbas, self.gbas = np.array(dbas), np.array(gbas) if gbas else np.zeros((0, n, n))
-        self.eps = eps
-        # constant parts of the cone data (D >= eps I, trace, t >= -1)
-        self._d_rows = np.array([-_svec(_embed(e)) for e in dbas]).T  # (len svec 2n, nd)
-        self._b_d = -eps * _svec(np.eye(2 * n))
-        self._tr = np.array([np.trace(e).real for e in dbas])
-        self.n_solves = 0
-
-    def solve(self, m):
-        """``(ok, D, G, lam)`` for the matrix ``m`` (unbalanced): ``ok`` when the numpy check
-        gives ``lam = lambda_max(Phi, D) < 0``, i.e. ``mu(m) < 1`` certified by ``(D, G)``."""
-        import clarabel
-        import scipy.sparse as sp
-
-        m = np.asarray(m, complex)
-        n = self.n
-        s = _balance(m, self.structure)
-        mb = (s[:, None] * m) / s[None, :]
-        self.n_solves += 1
-        nd, ng = len(self.dbas), len(self.gbas)
-        mh = mb.conj().T
-        # Phi(basis) for D: M^H E M - E; for G: j (E M - M^H E)
-        phd = mh[None] @ self.dbas @ mb[None] - self.dbas
-        eg = self.gbas @ mb[None] if ng else np.zeros((0, n, n))
-        phg = 1j * (eg - np.conj(np.transpose(eg, (0, 2, 1)))) if ng else eg
-        cols = [_svec(_embed(x)) for x in phd] + [_svec(_embed(x)) for x in phg]
-        cols.append(-_svec(np.eye(2 * n)))
-        a1 = np.array(cols).T  # s1 = -A1 x = svec(t I - Phi)
-        nv = nd + ng + 1
-        a2 = np.hstack([self._d_rows, np.zeros((self._d_rows.shape[0], ng + 1))])
-        a3 = np.concatenate([self._tr, np.zeros(ng + 1)])[None]
-        a4 = np.zeros((1, nv))
-        a4[0, -1] = -1.0
-        A = sp.csc_matrix(np.vstack([a3, a4, a1, a2]))
-        b = np.concatenate([[float(n)], [1.0], np.zeros(a1.shape[0]), self._b_d])
-        q = np.zeros(nv)
-        q[-1] = 1.0
-        cones = [clarabel.ZeroConeT(1), clarabel.NonnegativeConeT(1),
-                 clarabel.PSDTriangleConeT(2 * n), clarabel.PSDTriangleConeT(2 * n)]
-        settings = clarabel.DefaultSettings()
-        settings.verbose = False
-        settings.tol_gap_abs = settings.tol_gap_rel = 1e-6
-        settings.tol_feas = 1e-7
-        settings.max_iter = 60
-        try:
-            sol = clarabel.DefaultSolver(sp.csc_matrix((nv, nv)), q, A, b, cones, settings).solve()
-            x = np.asarray(sol.x)
-        except Exception:  # noqa: BLE001 - a failed solve is "not certified", never an error
-            return False, None, None, np.inf
-        if x.size != nv or not np.all(np.isfinite(x)):
-            return False, None, None, np.inf
-        db = np.tensordot(x[:nd], self.dbas, axes=1)
-        gb = np.tensordot(x[nd:nd + ng], self.gbas, axes=1) if ng else np.zeros((n, n), complex)
-        d = s[:, None] * db * s[None, :]
-        g = s[:, None] * gb * s[None, :]
-        ok, lam = _neg_def(_phi(m, (d, d), g, 1.0), d)
-        return ok, d, g, lam
-
-
 @dataclass
 class _Cert:
     """Minimal MuResult stand-in for :func:`mulft.intervals.certify_axis`."""
@@ -253,11 +117,14 @@ def _cover(pl, st, prob, grid, max_solves, known=None):
     """Cover [0, inf] with Hamiltonian intervals at level 1 for the plant ``pl``.
 
     Returns ``(AxisCertificate, w_bad)``; ``w_bad`` is the first frequency (rad/s, may be inf)
-    where no certificate was found (nan when the budget ran out or all is covered).
+    where no certificate was found (nan when the budget ran out or all is covered). Grid points
+    inside an interval already found are skipped; ``max_solves`` counts full feasibility solves
+    (a stored certificate that holds costs one eigenvalue check), with at most
+    ``4 max_solves + len(grid)`` probes in all.
     """
     wn = np.abs(np.linalg.eigvals(pl[0]))
     scale = float(np.median(wn)) if wn.size and np.any(wn > 0) else 1.0
-    intervals, n = [], 0
+    intervals = []
 
     known = known or {}
 
@@ -268,29 +135,46 @@ def _cover(pl, st, prob, grid, max_solves, known=None):
             ok, d, g, lam = prob.solve(m)
             if not ok:
                 return None
-        return certify_interval(pl, m, w, _Cert(1.0, d, g, d), 1.0, st, scale)
+        # the same certificate in balanced coordinates (a constant diagonal congruence in the
+        # commutant, so the interval is the same): D with a wide dynamic range (balancing of
+        # nearly decoupled channels) would otherwise make the Hamiltonian ill-conditioned
+        sb = _balance(m, st)
+        plb = (pl[0], pl[1] / sb[None, :], sb[:, None] * pl[2], sb[:, None] * pl[3] / sb[None, :])
+        mb = sb[:, None] * m / sb[None, :]
+        out = sb[:, None] * sb[None, :]
+        db, gb = d / out, g / out
+        return certify_interval(plb, mb, w, _Cert(1.0, db, gb, db), 1.0, st, scale)
 
+    n0 = prob.n_solves
+    probes = 0
+
+    def spent():  # the budget counts full solves; re-used certificates cost an eigenvalue check
+        return prob.n_solves - n0
+
+    grid = np.sort(np.asarray(grid, float))
     ms = plant_freqresp(*pl, grid)
     for w, m in zip(grid, ms):
+        if any(iv.contains(float(w)) for iv in intervals) or spent() >= max_solves:
+            continue  # already covered by an earlier grid point's interval
         iv = at(w, m)
-        n += 1
+        probes += 1
         if iv is not None:
             intervals.append(iv)
     while True:
         gap = _first_gap(intervals)
         if gap is None:
-            return AxisCertificate(1.0, True, intervals, [], n, "hamiltonian-skewed"), np.nan
-        if n >= max_solves:
-            return AxisCertificate(1.0, False, intervals, [gap], n, "hamiltonian-skewed"), np.nan
+            return AxisCertificate(1.0, True, intervals, [], spent(), "hamiltonian-skewed"), np.nan
+        if spent() >= max_solves or probes >= 4 * max_solves + len(grid):
+            return AxisCertificate(1.0, False, intervals, [gap], spent(), "hamiltonian-skewed"), np.nan
         w = _gap_probe(gap, intervals, scale)
         try:
             m = plant_freqresp(*pl, np.array([w]))[0]
         except ValueError:
-            return AxisCertificate(1.0, False, intervals, [gap], n, "hamiltonian-skewed"), w
-        n += 1
+            return AxisCertificate(1.0, False, intervals, [gap], spent(), "hamiltonian-skewed"), w
+        probes += 1
         iv = at(w, m)
         if iv is None:
-            return AxisCertificate(1.0, False, intervals, [gap], n, "hamiltonian-skewed"), w
+            return AxisCertificate(1.0, False, intervals, [gap], spent(), "hamiltonian-skewed"), w
         intervals.append(iv)
 
 
@@ -317,8 +201,14 @@ class SkewedCertificate:
     axis : AxisCertificate or None
         Interval cover of ``[0, inf]`` at ``lower``.
     n_sdp : int
+        Full feasibility solves (Clarabel or descent).
     timings : dict
     message : str
+    pieces : list of (float, float)
+        Normalised interval of each certified piece (one-sided chains; one entry otherwise).
+    n_reused : int
+        Matrices the feasibility test certified with a stored certificate (cumulative on a
+        shared ``problem``).
     """
 
     lower: float
@@ -331,6 +221,8 @@ class SkewedCertificate:
     n_sdp: int = 0
     timings: dict = field(default_factory=dict)
     message: str = ""
+    pieces: list = field(default_factory=list)
+    n_reused: int = 0
 
     def to_dict(self) -> dict:
         return {"lower": _json_float(self.lower), "interval": [_json_float(x) for x in self.interval],
@@ -338,7 +230,9 @@ class SkewedCertificate:
                 "frequencies_rad_s": [_json_float(w) for w in self.frequencies],
                 "s_at": [_json_float(x) for x in self.s_at],
                 "axis": None if self.axis is None else self.axis.to_dict(),
-                "n_sdp": int(self.n_sdp), "timings_s": dict(self.timings), "message": self.message}
+                "n_sdp": int(self.n_sdp), "timings_s": dict(self.timings), "message": self.message,
+                "pieces": [[_json_float(x) for x in p] for p in self.pieces],
+                "n_reused": int(self.n_reused)}
 
     def plot(self, ax=None):
         """Per-frequency largest certifiable size and the certified minimum."""
@@ -361,55 +255,32 @@ def _stable(a):
     return bool(np.all(ev.real < -1e-12 * max(np.linalg.norm(a, 1), 1.0)))
 
 
-def certified_skewed_margin(sys, scaled, *, mode="symmetric", anchor=0.0, direction=1,
-                            s_max=None, rtol=2e-3, omega=None, critical_omega=None, n_grid=16,
-                            max_solves=60, max_rounds=6, problem=None) -> SkewedCertificate:
-    """Largest certified size ``s`` of the scaled blocks (others in their unit ball).
+def scaled_names(st, scaled, *, real_scalar=False):
+    """``scaled`` (one block name or several) as a list of names of ``st``, checked.
 
-    Parameters
-    ----------
-    sys : UncertainStateSpace or (A, Bw, Cz, Dzw, structure)
-        Square structure; the scaled blocks are real scalar blocks.
-    scaled : list of str
-    mode : {"symmetric", "one-sided"}
-        ``[-s, s]`` or, from ``anchor`` in ``direction``, ``[anchor, anchor + s]``.
-    s_max : float, optional
-        Upper end of the search (default 10, or a verified destabilising size).
-    rtol : float
-        Relative bisection tolerance on ``s`` at each frequency.
-    omega : array_like, optional
-        Frequencies (rad/s) where ``s(w)`` is computed first (default: 0, the poles).
-    critical_omega : float, optional
-        Frequency of a known destabilising point (evaluated first).
-    max_solves : int
-        SDP budget of each interval cover.
-    max_rounds : int
-        Covers attempted (a failing gap point lowers ``s`` and restarts the cover).
-    problem : DGFeasibility, optional
-        A compiled SDP for this structure (re-used across calls, e.g. by branch and bound).
+    Raises ValueError for an empty list (or, with ``real_scalar=True``, a block that is not a
+    real scalar block) and KeyError for an unknown name.
 
-    Returns
-    -------
-    SkewedCertificate
+    >>> from mulft import BlockStructure, RealScalar
+    >>> scaled_names(BlockStructure([RealScalar("a"), RealScalar("b")]), "b")
+    ['b']
     """
-    t0 = time.perf_counter()
-    a, b_w, c_z, d_zw, st = plant_blocks(sys)
-    if isinstance(scaled, str):
-        scaled = [scaled]
-    scaled = list(scaled)
+    scaled = [scaled] if isinstance(scaled, str) else list(scaled)
+    if not scaled:
+        raise ValueError("scaled must name at least one block")
     for n in scaled:
-        if not st[st.index(n)].is_real or not st[st.index(n)].is_scalar:
+        if n not in st.names:
+            raise KeyError(f"unknown block {n!r}; blocks: {st.names}")
+        if real_scalar and not (st[st.index(n)].is_real and st[st.index(n)].is_scalar):
             raise ValueError(f"scaled block {n!r} must be a real scalar block")
-    if mode not in ("symmetric", "one-sided"):
-        raise ValueError(f"mode must be 'symmetric' or 'one-sided', got {mode!r}")
-    if direction not in (1, -1):
-        raise ValueError(f"direction must be +1 or -1, got {direction!r}")
-    s_max = 10.0 if s_max is None else float(s_max)
-    if not (s_max > 0 and np.isfinite(s_max)):
-        raise ValueError(f"s_max must be positive and finite, got {s_max!r}")
-    prob = problem if problem is not None else DGFeasibility(st)
-    n0 = prob.n_solves
-    timings = {"compile": time.perf_counter() - t0}
+    return scaled
+
+
+def _piece(plant, st, scaled, prob, grid, *, mode, anchor, direction, s_max, rtol, critical_omega,
+           max_solves, max_rounds, deadline=None):
+    """One certificate ``[anchor, anchor +- s]`` (or ``[-s, s]``): ``(s, certified, ws, sv, axis,
+    msg)`` -- phase 1 (largest ``s`` per frequency) and phase 2 (interval cover)."""
+    a, b_w, c_z, d_zw = plant
 
     def plant_at(s):
         lo, hi = skewed_interval(s, mode, anchor, direction)
@@ -437,21 +308,18 @@ def certified_skewed_margin(sys, scaled, *, mode="symmetric", anchor=0.0, direct
         ok, d, g, _ = prob.solve(m)
         return ok, (d, g)
 
-    def largest(w, s_hi, s_lo=0.0):
-        """Largest s in (s_lo, s_hi] certified at w (bisection; 0 if none)."""
+    def largest(w, s_hi):
+        """Largest s in (0, s_hi] certified at w (bisection; 0 if none)."""
         if ok_at(s_hi, w):
             return s_hi
-        lo, hi = s_lo, s_hi
-        if lo <= 0:
-            lo = 0.0
-            trial = s_hi * 0.5
-            while trial > s_hi * 1e-6 and not ok_at(trial, w):
-                hi, trial = trial, trial * 0.25
-            if trial <= s_hi * 1e-6:
-                return 0.0
-            lo = trial
+        hi, trial = s_hi, s_hi * 0.5
+        while trial > s_hi * 1e-6 and not ok_at(trial, w):
+            hi, trial = trial, trial * 0.25
+        if trial <= s_hi * 1e-6:
+            return 0.0
+        lo = trial
         while hi - lo > rtol * hi:
-            mid = np.sqrt(lo * hi) if lo > 0 else 0.5 * hi
+            mid = np.sqrt(lo * hi)
             if ok_at(mid, w):
                 lo = mid
             else:
@@ -459,36 +327,33 @@ def certified_skewed_margin(sys, scaled, *, mode="symmetric", anchor=0.0, direct
         return lo
 
     # ---- phase 1: per-frequency largest s (only where the current s fails) ----------------
-    try:
-        a_hi = plant_at(s_max)[0]
-    except ValueError:
-        a_hi = a
-    grid = default_frequency_grid(a_hi, n_grid, per_mode=3) if omega is None else \
-        np.unique(np.asarray(omega, float))
     order = list(grid)
     if critical_omega is not None and np.isfinite(critical_omega):
         order = [float(critical_omega)] + order
     order.append(np.inf)
     s = s_max * (1 - 1e-6)
     ws, sv = [], []
+    def late():
+        return deadline is not None and time.perf_counter() > deadline
+
     for w in order:
+        if late():
+            return 0.0, False, ws, sv, None, "time budget (max_time) exhausted"
         if not ok_at(s, w):
             s = largest(w, s)
             ws.append(w)
             sv.append(s)
             if s == 0.0:
                 break
-    timings["frequency_search"] = time.perf_counter() - t0 - timings["compile"]
     if ws:  # s sits on the edge of feasibility at a frequency: back off so intervals have room
         s *= 1 - 2 * rtol
     # ---- phase 2: interval cover at the final s; a failing gap point lowers s ------------
-    axis, certified, msg = None, False, ""
-    t1 = time.perf_counter()
-    stalls = 0
+    axis, msg, stalls = None, "", 0
     for _ in range(max_rounds):
         if s <= 0:
-            msg = "no positive size could be certified"
-            break
+            return 0.0, False, ws, sv, axis, "no positive size could be certified"
+        if late():
+            return 0.0, False, ws, sv, axis, "time budget (max_time) exhausted"
         pl = plant_at(s)
         if not _stable(pl[0]):
             s = s * 0.5
@@ -496,8 +361,7 @@ def certified_skewed_margin(sys, scaled, *, mode="symmetric", anchor=0.0, direct
         known = {w: v[1] for (s_, w), v in cache.items() if s_ == float(s) and v[0]}
         axis, w_bad = _cover(pl, st, prob, grid, max_solves, known)
         if axis.certified:
-            certified = True
-            break
+            return float(s), True, ws, sv, axis, msg
         if np.isfinite(w_bad) or np.isinf(w_bad):
             s_new = largest(float(w_bad), s)
             ws.append(float(w_bad))
@@ -514,11 +378,115 @@ def certified_skewed_margin(sys, scaled, *, mode="symmetric", anchor=0.0, direct
         else:
             s *= 1 - min(0.1, 4 * rtol * 4.0**stalls)
             stalls += 1
-    timings["cover"] = time.perf_counter() - t1
+    return 0.0, False, ws, sv, axis, "the frequency axis could not be covered within the budget"
+
+
+def certified_skewed_margin(sys, scaled, *, mode="symmetric", anchor=0.0, direction=1,
+                            s_max=None, rtol=2e-3, omega=None, critical_omega=None, n_grid=16,
+                            max_solves=60, max_rounds=6, problem=None, max_pieces=None,
+                            piece_rtol=0.05, target=None, solver="auto",
+                            max_time=None) -> SkewedCertificate:
+    """Largest certified size ``s`` of the scaled blocks (others in their unit ball).
+
+    Parameters
+    ----------
+    sys : UncertainStateSpace or (A, Bw, Cz, Dzw, structure)
+        Square structure; the scaled blocks are real scalar blocks.
+    scaled : str or list of str
+    mode : {"symmetric", "one-sided"}
+        ``[-s, s]`` or, from ``anchor`` in ``direction``, ``[anchor, anchor + s]``.
+    s_max : float, optional
+        Upper end of the search (default 10, or a verified destabilising size).
+    rtol : float
+        Relative tolerance on ``s`` (bisection at each frequency of a single certificate, and the
+        default target ``s_max (1 - 4 rtol)`` of a piecewise one).
+    omega : array_like, optional
+        Frequencies (rad/s) where ``s(w)`` is computed first (default: 0, the poles).
+    critical_omega : float, optional
+        Frequency of a known destabilising point (evaluated first).
+    max_solves : int
+        SDP budget of each interval cover.
+    max_rounds : int
+        Covers attempted per certificate (a failing gap point lowers ``s`` and restarts it).
+    problem : DGFeasibility, optional
+        A compiled feasibility test for this structure (re-used across calls, e.g. by branch and
+        bound; it keeps its recent certificates for re-use).
+    max_pieces : int, optional
+        One-sided mode: the interval is certified as a chain of pieces
+        ``[anchor, a1], [a1, a2], ...``, each a complete certificate of its own (re-centred plant,
+        stable centre, interval cover of the axis), so their union is certified. D-G scalings of a
+        long interval of a large repeated block are conservative; a shorter piece next to the
+        last one is not. Default 12 one-sided, 1 symmetric (pieces need one-sided mode).
+    piece_rtol : float
+        Bisection tolerance of each piece but the last (the next piece continues where it ends,
+        so a coarse tolerance costs no tightness).
+    target : float, optional
+        Stop once the certified size reaches it (default ``s_max (1 - 4 rtol)``).
+    solver : {"auto", "clarabel", "descent"}
+        Back end of the feasibility test when ``problem`` is not given (:class:`DGFeasibility`).
+    max_time : float, optional
+        Seconds after which no new piece starts and a piece under way gives up between its
+        frequency steps (the chain certified so far is returned).
+
+    Returns
+    -------
+    SkewedCertificate
+        ``lower`` is the certified size (the chain of pieces in one-sided mode);
+        ``pieces`` lists the normalised interval of each piece.
+    """
+    t0 = time.perf_counter()
+    a, b_w, c_z, d_zw, st = plant_blocks(sys)
+    scaled = scaled_names(st, scaled, real_scalar=True)
+    if mode not in ("symmetric", "one-sided"):
+        raise ValueError(f"mode must be 'symmetric' or 'one-sided', got {mode!r}")
+    if direction not in (1, -1):
+        raise ValueError(f"direction must be +1 or -1, got {direction!r}")
+    s_max = 10.0 if s_max is None else float(s_max)
+    if not (s_max > 0 and np.isfinite(s_max)):
+        raise ValueError(f"s_max must be positive and finite, got {s_max!r}")
+    if not (0 < rtol < 0.5 and 0 < piece_rtol < 0.5):
+        raise ValueError(f"rtol and piece_rtol must lie in (0, 0.5), got {rtol!r}, {piece_rtol!r}")
+    if max_pieces is None:
+        max_pieces = 12 if mode == "one-sided" else 1
+    if int(max_pieces) < 1 or (mode == "symmetric" and int(max_pieces) != 1):
+        raise ValueError(f"max_pieces must be >= 1 (and 1 in symmetric mode), got {max_pieces!r}")
+    target = s_max * (1 - 4 * rtol) if target is None else min(float(target), s_max)
+    prob = problem if problem is not None else DGFeasibility(st, solver=solver)
+    n0 = prob.n_solves
+    timings = {"compile": time.perf_counter() - t0}
+    deadline = None if max_time is None else t0 + float(max_time)
+    try:
+        a_hi = recenter_plant(a, b_w, c_z, d_zw, st, scaled,
+                              *skewed_interval(s_max, mode, anchor, direction))[0]
+    except ValueError:
+        a_hi = a
+    grid = default_frequency_grid(a_hi, n_grid, per_mode=3) if omega is None else \
+        np.unique(np.asarray(omega, float))
+    total, pieces, ws_all, sv_all, axis, msg = 0.0, [], [], [], None, ""
+    for k in range(int(max_pieces)):
+        left = s_max - total
+        last = k == int(max_pieces) - 1 or left <= 1.5 * (s_max - target) or left < 0.05 * s_max
+        anc = anchor + direction * total
+        s, ok, ws, sv, ax, m = _piece((a, b_w, c_z, d_zw), st, scaled, prob, grid, mode=mode,
+                                      anchor=anc, direction=direction, s_max=left,
+                                      rtol=rtol if last else max(rtol, piece_rtol),
+                                      critical_omega=critical_omega, max_solves=max_solves,
+                                      max_rounds=max_rounds, deadline=deadline)
+        ws_all += list(ws)
+        sv_all += [total + x for x in sv]
+        if not ok or s <= 0:
+            msg = m if not pieces else f"piece {k + 1} not certified ({m}); the chain before it is"
+            break
+        axis = ax
+        pieces.append(tuple(float(x) for x in skewed_interval(s, mode, anc, direction)))
+        total += s
+        if total >= target or (deadline is not None and time.perf_counter() > deadline):
+            break
+    certified = bool(pieces)
     timings["total"] = time.perf_counter() - t0
-    lo_hi = skewed_interval(s if certified else 0.0, mode, anchor, direction)
+    lo_hi = skewed_interval(total if certified else 0.0, mode, anchor, direction)
     if not certified and not msg:
-        msg = "the frequency axis could not be covered within the budget"
-    return SkewedCertificate(float(s) if certified else 0.0, tuple(float(x) for x in lo_hi),
-                             certified, s_max, np.array(ws, float), np.array(sv, float), axis,
-                             prob.n_solves - n0, timings, msg)
+        msg = "no positive size could be certified"
+    return SkewedCertificate(float(total) if certified else 0.0, tuple(float(x) for x in lo_hi),
+                             certified, s_max, np.array(ws_all, float), np.array(sv_all, float), axis,
+                             prob.n_solves - n0, timings, msg, pieces, getattr(prob, "n_reused", 0))

@@ -50,7 +50,9 @@ from .crossing import (
     scale_blocks,
 )
 from .intervals import certify_axis
-from .sweep import _mu_func, default_frequency_grid, mu_sweep
+from .margin_bisection import bisection_lower
+from .skewed import certified_skewed_margin, scaled_names
+from .sweep import _mu_func, default_frequency_grid, mu_sweep, plant_freqresp
 
 __all__ = ["StabilityMargin", "robust_stability", "worst_case_margin", "verify_destabilizing"]
 
@@ -226,12 +228,12 @@ def _unstable_margin(a, st, t0):
 def _skewed_lower(plant, scaled, s_max, crit, *, omega, rtol, max_solves):
     """Certified skewed lower bound (:func:`mulft.skewed.certified_skewed_margin`) or ``None``
     when the structure does not allow it (non-square, scaled block not a real scalar)."""
-    from .skewed import certified_skewed_margin
-
     st = plant[4]
     if not st.is_square or np.iscomplexobj(plant[0]):
         return None
-    if any(not (st[st.index(n)].is_real and st[st.index(n)].is_scalar) for n in scaled):
+    try:
+        scaled_names(st, scaled, real_scalar=True)
+    except ValueError:
         return None
     try:
         return certified_skewed_margin(
@@ -378,7 +380,7 @@ def _sweep_margin(plant, sys, t0, timings, *, omega, tol, certify, executor, pro
     if certify:
         t1 = time.perf_counter()
         seeds = [(w, m, r) for w, m, r in zip(
-            sw.omega, _freq(a, b_w, c_z, d_zw, sw.omega), sw.results)]
+            sw.omega, plant_freqresp(a, b_w, c_z, d_zw, sw.omega), sw.results)]
         wn = np.abs(ev0)
         cert = certify_axis((a, b_w, c_z, d_zw), st, f, (1 + etol) * peak, seeds, tol=tol,
                             etol=etol, max_solves=max_solves,
@@ -431,12 +433,6 @@ def _sweep_margin(plant, sys, t0, timings, *, omega, tol, certify, executor, pro
     timings["total"] = time.perf_counter() - t0
     return StabilityMargin(float(lower), float(upper), crit, vals, _physical(sys, vals), verified,
                            certified, True, method, poles, sw, cert, search, None, msg, timings)
-
-
-def _freq(a, b_w, c_z, d_zw, omega):
-    from .sweep import plant_freqresp
-
-    return plant_freqresp(a, b_w, c_z, d_zw, omega)
 
 
 def worst_case_margin(sys, scaled, *, omega=None, tol=1e-3, rtol=1e-2, max_bisect=12,
@@ -497,13 +493,7 @@ def worst_case_margin(sys, scaled, *, omega=None, tol=1e-3, rtol=1e-2, max_bisec
     """
     t0 = time.perf_counter()
     a, b_w, c_z, d_zw, st = plant_blocks(sys)
-    if isinstance(scaled, str):
-        scaled = [scaled]
-    scaled = list(scaled)
-    if not scaled:
-        raise ValueError("scaled must name at least one block")
-    for n in scaled:
-        st.index(n)
+    scaled = scaled_names(st, scaled)
     timings = {}
     ev0 = np.linalg.eigvals(a)
     if not _stable(ev0, a):
@@ -560,7 +550,7 @@ def worst_case_margin(sys, scaled, *, omega=None, tol=1e-3, rtol=1e-2, max_bisec
             why = ("the skewed D-G certificate is not applicable to this structure" if skew is None
                    else f"the skewed D-G certificate failed ({skew.message})")
             t2 = time.perf_counter()
-            lo, lo_msg = _bisection_lower(plant, scaled, upper, grid, f, tol=tol, rtol=rtol,
+            lo, lo_msg = bisection_lower(plant, scaled, upper, grid, f, tol=tol, rtol=rtol,
                                           max_bisect=max_bisect, certify=certify, rng=rng,
                                           max_solves=max_solves, **mu_options)
             timings["bisection"] = time.perf_counter() - t2
@@ -576,45 +566,3 @@ def worst_case_margin(sys, scaled, *, omega=None, tol=1e-3, rtol=1e-2, max_bisec
     return StabilityMargin(float(lo), float(upper), crit, vals, _physical(sys, vals), verified,
                            certified, True, method, poles, None, skew, search, scaled,
                            msg, timings)
-
-
-def _bisection_lower(plant, scaled, upper, grid, f, *, tol, rtol, max_bisect, certify, rng,
-                     max_solves, **mu_options):
-    """Fallback lower bound: bisection on ``alpha``, each step a mu sweep (+ interval cover)
-    of the model with the scaled blocks times ``alpha``. Returns ``(lower, message)``."""
-    a, b_w, c_z, d_zw, st = plant
-    fixed = [n for n in st.names if n not in scaled]
-    up_opts = dict(mu_options)
-    up_opts.setdefault("lower", False)
-
-    def stable_at(alpha):
-        b2, d2 = scale_blocks(b_w, d_zw, st, {n: alpha for n in scaled})
-        pl = (a, b2, c_z, d2, st)
-        sw = mu_sweep(pl, grid, tol=tol, progress=False, solver=f, rng=rng, refine_evals=6,
-                      **up_opts)
-        if sw.peak_upper >= 1:
-            return False
-        if not certify:
-            return True
-        seeds = list(zip(sw.omega, _freq(*pl[:4], sw.omega), sw.results))
-        lev = min(max(sw.peak_upper * 1.002, sw.peak_upper + 1e-9), 1 - 1e-9)
-        cert = certify_axis(pl[:4], st, f, lev, seeds, tol=tol, max_solves=max_solves,
-                            mu_options={"rng": rng, **up_opts})
-        return bool(cert.certified and cert.level < 1)
-
-    if fixed and not stable_at(0.0):
-        return 0.0, "the fixed blocks alone are not certified stable at unit size"
-    lo = 0.0
-    hi = upper if np.isfinite(upper) else 1e3
-    trial = hi / (1 + rtol)
-    if stable_at(trial):
-        return trial, ""
-    for _ in range(max_bisect):
-        if hi - lo <= rtol * hi:
-            break
-        mid = 0.5 * (lo + hi) if lo > 0 else hi / 2
-        if stable_at(mid):
-            lo = mid
-        else:
-            hi = mid
-    return lo, ""

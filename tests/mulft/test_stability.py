@@ -266,7 +266,7 @@ def test_fallback_flagged_when_skewed_certificate_fails(monkeypatch):
 
     failed = SkewedCertificate(0.0, (0.0, 0.0), False, 1.0, message="budget exhausted")
     monkeypatch.setattr(stab, "_skewed_lower", lambda *a, **k: failed)
-    monkeypatch.setattr(stab, "_bisection_lower", lambda *a, **k: (0.5, ""))
+    monkeypatch.setattr(stab, "bisection_lower", lambda *a, **k: (0.5, ""))
     wc = worst_case_margin(_tiny_plant(), ["d1"])
     assert "fallback-bisection" in wc.method and "budget exhausted" in wc.message
     assert wc.lower == 0.5 and wc.upper == pytest.approx(1.0, rel=1e-9) and wc.verified

@@ -1,0 +1,149 @@
+"""Timing of the certified skewed margin on the heavy-store robust rows (issue 3 system level, issue 6).
+
+Run::
+
+    python benchmarks/bench_skewed.py [--fuel 2000] [--damping-lower 0.0] [--max-time 120]
+                                      [--single] [--profile] [--json]
+
+Builds the robust-row LFT of ``examples/heavy_store.toml`` (per-tank fuel 2000 lb, fuel +-200 lb,
+structural damping g in [damping-lower, 0.03], stiffness +-10 %, sea level, Mach LFT over
+Mach 0.4-0.9: one 32x repeated Mach block plus three 4x repeated structural blocks, 20 states),
+runs the worst-case search of :func:`lft_builders.match_point.robust_flutter_margin` without
+certification, and times :func:`mulft.skewed.certified_skewed_margin` one-sided from the start
+Mach to the searched value (``--single``: one piece only, the previous behaviour) with BLAS
+pinned to one thread. ``--profile`` prints the top of a cProfile of the certificate.
+
+It also prints the physics that decides how hard the certificate is: the least-damped closed-loop
+pole over the box corners at the start Mach. With the study's ``g = 0`` corner the surrogate's
+pylon-tank yaw mode (about 42.6 rad/s at 2000 lb) has a real part of about -1.8e-4 1/s at every
+Mach number (its aerodynamic damping nearly cancels; ``g < 0`` would flutter it), so real mu over
+the structural blocks alone is 0.99948 there and a D-G certificate must resolve ``mu < 1`` to
+about 5e-4 at those frequencies. ``--damping-lower 0.005`` (``g`` from 0.005, the model's own
+``g = 0`` as nominal) removes that near-neutral mode and shows the cost of the certificate itself.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import time
+
+import numpy as np
+
+
+def build(fuel_lb: float, damping_lower: float):
+    """``(flt, start, search_result)`` of one robust row."""
+    from lft_builders.lfts import damping_parameter, mach_lft
+    from lft_builders.match_point import robust_flutter_margin
+    from lft_builders.modal import ModalModel
+    from lft_builders.studies import StudyContext
+    from lft_builders.study_file import load_study
+    from lft_builders.study_parts import _structural
+
+    spec = load_study("examples/heavy_store.toml")
+    ctx = StudyContext(spec)
+    case = ctx.case(fuel_lb)
+    structural, _ = _structural(ctx, case, fuel_lb)
+    if damping_lower != spec.robust.damping[0]:
+        # g in [damping_lower, upper]: the model's own g = 0 becomes g = damping_lower (added to C)
+        # and the parameter spans the rest, [0, upper - damping_lower] on top of it
+        g0 = damping_parameter(case.modal, lower=0.0, upper=1.0)
+        mod = case.modal
+        modal = ModalModel(mod.M, mod.K, mod.C + damping_lower * g0.dC, names=list(mod.names))
+        structural = [damping_parameter(modal, lower=0.0, upper=spec.robust.damping[1] - damping_lower)
+                      if sp.name == "damping" else sp for sp in structural]
+        flt = mach_lft(modal, case.rfa(), mach=ctx.mach_nominal(case), mach_range=ctx.mach_range(case),
+                       altitude_m=spec.altitude_m, order=spec.mach_order, structural=structural)
+    else:
+        flt = ctx.mach_lft(case, structural)
+    start = ctx.mach_range(case)[0]
+    t = time.perf_counter()
+    low = robust_flutter_margin(flt, side="lowest", start=start, certify=False, xtol=0.75,
+                                max_evals=spec.robust.max_evals)
+    return flt, start, low, time.perf_counter() - t
+
+
+def least_damped(sys, mach_delta):
+    """Largest real part (1/s) and its frequency over the corners of the structural box."""
+    from mulft.crossing import plant_blocks
+
+    a, b, c, d, st = plant_blocks(sys)
+    others = [n for n in st.names if n != "mach"]
+    best = (-np.inf, np.nan)
+    for corner in itertools.product((-1.0, 1.0), repeat=len(others)):
+        vals = dict(zip(others, corner), mach=mach_delta)
+        dl = np.asarray(st.delta(vals))
+        acl = a + b @ dl @ np.linalg.solve(np.eye(d.shape[0]) - d @ dl, c)
+        ev = np.linalg.eigvals(acl)
+        i = int(np.argmax(ev.real))
+        best = max(best, (float(ev[i].real), float(abs(ev[i].imag))))
+    return best
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--fuel", type=float, default=2000.0, help="fuel per tank (lb)")
+    ap.add_argument("--damping-lower", type=float, default=0.0, help="lower end of g (study: 0)")
+    ap.add_argument("--max-time", type=float, default=120.0, help="certificate time budget (s)")
+    ap.add_argument("--single", action="store_true", help="one piece (no chain)")
+    ap.add_argument("--profile", action="store_true")
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args(argv)
+
+    from lft_builders.studies import blas_thread_limit
+    from mulft.skewed import certified_skewed_margin
+
+    with blas_thread_limit(1):
+        t0 = time.perf_counter()
+        flt, start, low, t_search = build(args.fuel, args.damping_lower)
+        t_build = time.perf_counter() - t0 - t_search
+        p = flt.parameters[flt.flight]
+        a0 = (start - p.center) / p.radius
+        s_max = (low.upper_bound - start) / p.radius
+        st = flt.system.structure
+        re, w_re = least_damped(flt.system, a0)
+        print(f"LFT: {flt.n_states} states, structure "
+              f"{[(b.name, st.row_slice(i).stop - st.row_slice(i).start) for i, b in enumerate(st.blocks)]}")
+        print(f"build {t_build:.1f} s, search {t_search:.1f} s: lowest flutter Mach <= "
+              f"{low.upper_bound:.5f} at {low.worst_case}, omega {low.point.omega_rad_s:.3f} rad/s")
+        print(f"least-damped pole over the box corners at the start Mach: Re {re:.3e} 1/s at "
+              f"{w_re:.3f} rad/s")
+        opts = {"mode": "one-sided", "anchor": a0, "s_max": s_max,
+                "critical_omega": low.point.omega_rad_s, "max_time": args.max_time}
+        if args.single:
+            opts["max_pieces"] = 1
+        prof = None
+        if args.profile:
+            import cProfile
+
+            prof = cProfile.Profile()
+            prof.enable()
+        t = time.perf_counter()
+        res = certified_skewed_margin(flt.system, [flt.flight], **opts)
+        t_cert = time.perf_counter() - t
+        if prof is not None:
+            import pstats
+
+            prof.disable()
+            pstats.Stats(prof).sort_stats("cumtime").print_stats(18)
+    mach_lo = p.center + p.radius * (a0 + res.lower)
+    out = {"fuel_lb": args.fuel, "damping": [args.damping_lower, 0.03], "search_mach": low.upper_bound,
+           "certified": res.certified, "certified_mach": mach_lo if res.certified else start,
+           "gap": low.upper_bound / mach_lo - 1 if res.certified else None,
+           "pieces": len(res.pieces), "n_sdp": res.n_sdp, "n_reused": res.n_reused,
+           "certify_s": t_cert, "message": res.message,
+           "limiting_frequencies_rad_s": [float(w) for w in res.frequencies[-4:]]}
+    if args.json:
+        print(json.dumps(out, indent=1))
+    else:
+        print(f"certificate: {t_cert:.1f} s, certified={res.certified}, Mach [{start:.4f}, "
+              f"{out['certified_mach']:.5f}] (search {low.upper_bound:.5f}, gap "
+              f"{'-' if out['gap'] is None else format(out['gap'], '.2e')}), pieces {len(res.pieces)}, "
+              f"solves {res.n_sdp}, re-used certificates {res.n_reused}; {res.message}")
+        print(f"  per-frequency limits: {list(zip(np.round(res.frequencies, 3), np.round(res.s_at, 5)))}")
+    return out
+
+
+if __name__ == "__main__":
+    main()
