@@ -10,6 +10,8 @@ the eigenvalues of the *directly built* state space (seed Eq. 7) just below and 
 
 :func:`p_method_scan` is the classical p-method on the same RFA (eigenvalues of the directly
 built state space along the flight parameter, a scan plus bisection): the independent check.
+:func:`brute_force_margins` runs it on the corners or a grid of the structural box (the
+cross-check of the robust margins of :mod:`lft_builders.match_point`, which re-exports it).
 
 Examples
 --------
@@ -28,6 +30,7 @@ Examples
 
 from __future__ import annotations
 
+import itertools
 import time
 from dataclasses import dataclass, field
 
@@ -35,7 +38,8 @@ import numpy as np
 
 _KRON_AUTO_MAX = 900
 
-__all__ = ["FlutterPoint", "NominalMargin", "nominal_margin", "p_method_scan", "flutter_point_at"]
+__all__ = ["MarginPoint", "NominalMargin", "nominal_margin", "p_method_scan", "flutter_point_at",
+           "BruteForceResult", "brute_force_margins"]
 
 
 def _jf(x):
@@ -50,8 +54,11 @@ def _jf(x):
 
 
 @dataclass
-class FlutterPoint:
-    """One flutter point in physical units.
+class MarginPoint:
+    """One flutter point of a margin computation (LFT crossing or p-method scan), physical units.
+
+    Not to be confused with :class:`lft_builders.flutter_result.FlutterPoint` (a point of a
+    classical V-g / V-f sweep, with other fields).
 
     Attributes
     ----------
@@ -113,7 +120,7 @@ class NominalMargin:
 
     Attributes
     ----------
-    point : FlutterPoint or None
+    point : MarginPoint or None
         First flutter point in the requested direction (None: none found).
     nominal : float
         Nominal flight-parameter value.
@@ -127,7 +134,7 @@ class NominalMargin:
     time_s : float
     """
 
-    point: FlutterPoint | None
+    point: MarginPoint | None
     nominal: float
     margin: float
     margin_percent: float
@@ -202,7 +209,7 @@ def _near_real(A, lam):
 
 
 def flutter_point_at(flt, value: float, structural=None, *, method: str = "direct",
-                     direction: str = "up") -> FlutterPoint:
+                     direction: str = "up") -> MarginPoint:
     """Describe a flutter point at a flight-parameter value and verify it on the direct model.
 
     ``verified``: the direct state matrix has an eigenvalue on the axis (relative real part below
@@ -230,7 +237,7 @@ def flutter_point_at(flt, value: float, structural=None, *, method: str = "direc
         lo, hi = flt.fit.mach_range
         within = within and lo - 1e-12 <= value <= hi + 1e-12
     full = {n: flt._physical(structural)[n] for n in flt.parameters if n != flt.flight}
-    return FlutterPoint(flt.flight, float(value), float((value - p.center) / p.radius), fc["q_pa"],
+    return MarginPoint(flt.flight, float(value), float((value - p.center) / p.radius), fc["q_pa"],
                         fc["mach"], fc["tas_mps"], fc["keas"], fc["density_kgm3"], float(abs(lam.imag)),
                         float(abs(lam.imag) / (2 * np.pi)), name, j, full,
                         bool(rel[i] < 1e-6 and onset), float(rel[i]), bool(within), method,
@@ -366,7 +373,7 @@ def nominal_margin(flt, *, direction: str = "up", structural=None, start: float 
 
 
 def p_method_scan(flt, lower: float, upper: float, *, structural=None, n: int = 200,
-                  xtol: float = 1e-12) -> FlutterPoint | None:
+                  xtol: float = 1e-12) -> MarginPoint | None:
     """p-method on the directly built state space: first instability in ``[lower, upper]``.
 
     The flight parameter is scanned on ``n`` points (the count of unstable eigenvalues of the
@@ -393,3 +400,65 @@ def p_method_scan(flt, lower: float, upper: float, *, structural=None, n: int = 
                     lo = mid
             return flutter_point_at(flt, 0.5 * (lo + hi), structural, method="p-method scan")
     return None
+
+
+@dataclass
+class BruteForceResult:
+    """p-method flutter values on a grid of the structural box.
+
+    Attributes
+    ----------
+    values : list of dict
+        Physical structural values of each grid point.
+    flutter : ndarray
+        Flutter value (flight parameter) per point (inf: none found in the scanned range).
+    lowest, highest : float
+    argmin, argmax : dict
+        Grid points of the extremes.
+    """
+
+    values: list
+    flutter: np.ndarray
+    lowest: float
+    highest: float
+    argmin: dict
+    argmax: dict
+    time_s: float = 0.0
+
+    def to_dict(self) -> dict:
+        return {"values": [{k: float(v) for k, v in d.items()} for d in self.values],
+                "flutter": [_jf(f) for f in self.flutter], "lowest": _jf(self.lowest),
+                "highest": _jf(self.highest), "argmin": self.argmin, "argmax": self.argmax,
+                "time_s": self.time_s}
+
+
+def brute_force_margins(flt, *, points: int | str = "corners", start: float | None = None,
+                        stop: float | None = None, n_scan: int = 120) -> BruteForceResult:
+    """p-method (direct model) on the corners (``points="corners"``) or a ``points^m`` grid of the
+    structural box; the scan runs from ``start`` (default range low end) to ``stop`` (default
+    1.5 x the range high end)."""
+    t0 = time.perf_counter()
+    names = [n for n in flt.parameters if n != flt.flight]
+    p = flt.parameters[flt.flight]
+    start = p.lower if start is None else float(start)
+    stop = 1.5 * p.upper if stop is None else float(stop)
+    if points == "corners":
+        axes = [[-1.0, 1.0]] * len(names)
+    else:
+        if not isinstance(points, (int, np.integer)) or points < 2:
+            raise ValueError(f"points must be 'corners' or an integer >= 2, got {points!r}")
+        axes = [np.linspace(-1, 1, int(points)).tolist()] * len(names)
+    vals, fl = [], []
+    for combo in itertools.product(*axes):
+        phys = flt.physical(dict(zip(names, combo)))
+        st = {n: phys[n] for n in names}
+        try:
+            pt = p_method_scan(flt, start, stop, structural=st, n=n_scan)
+            f = np.inf if pt is None else pt.value
+        except ValueError:
+            f = start
+        vals.append(st)
+        fl.append(f)
+    fl = np.array(fl)
+    i, j = int(np.argmin(fl)), int(np.argmax(fl))
+    return BruteForceResult(vals, fl, float(fl[i]), float(fl[j]), vals[i], vals[j], time.perf_counter() - t0)

@@ -8,11 +8,14 @@ the result is a match-point flutter Mach) and structural blocks (mass, damping, 
 * ``upper_bound``: the exact flutter value at a worst-case parameter set found by a search
   (corners of the box first, then a pattern search), verified on the directly built model and
   confirmed by the p-method (:func:`lft_builders.margins.p_method_scan`);
-* ``lower_bound``: certified by skewed D-G mu (:func:`mulft.skewed.certified_skewed_margin`): the
-  flight block on the one-sided interval ``[start, start + s]`` (the LFT re-centred on it), the
+* ``lower_bound``: certified by skewed D-G mu (:func:`mulft.skewed.certified_skewed_margin`,
+  chained by :func:`lft_builders.robust_certificates.certify_stable_from`): the flight block on
+  one-sided intervals ``[x_i, x_i + s_i]`` from ``start`` (the LFT re-centred on each), the
   structural blocks over their box, D-G certificates covering ``[0, inf]`` with Hamiltonian
-  frequency intervals: no admissible parameter set flutters in ``[start, lower_bound]``. Only
-  values between ``start`` and the search value are examined; nothing outside is reported.
+  frequency intervals: no admissible parameter set flutters in ``[start, lower_bound]``. A
+  certificate whose frequency cover does not survive a small relative guard band
+  (:func:`lft_builders.robust_certificates.guarded_cover`) is not trusted. Only values between
+  ``start`` and the search value are examined; nothing outside is reported.
 
 The corners of the box are *screened* first (``screen=True``, default): the p-method count of
 unstable eigenvalues of the directly built model on a dense Mach grid, bisected (milliseconds per
@@ -21,8 +24,17 @@ runs only on the corners that can be the extreme (every corner whose screened va
 ``1e-4`` relative of the best exact value, repeated until none is left). :func:`robust_flutter_range`
 returns both ends from one shared set of evaluations.
 
-For the *highest* value only the search side exists (a value reached by an admissible parameter
-set; ``certified=False``): mu certifies stability, not the presence of flutter.
+For the *highest* value the roles swap. ``lower_bound`` is the exact flutter value of the
+worst-case set found by the search (a value *reached* by an admissible set, verified on the direct
+model). ``upper_bound`` (``certify=True``) is certified by
+:func:`lft_builders.robust_certificates.certify_unstable_everywhere` at ``U = value (1 + eps)``:
+with the flight block closed at ``U``, D-G mu proves that no admissible set has an eigenvalue on
+the imaginary axis, and the centre of the box is unstable; eigenvalues are continuous over the
+connected box, so *every* admissible set is unstable at ``U`` and has therefore fluttered (first
+onset above ``start``) at or below ``U``. What is not claimed: that flutter persists above the
+first onset, or anything outside the LFT's (and the Mach fit's) range. When that proof fails (e.g.
+a set that is stable again at ``U`` after a hump mode), ``upper_bound = inf`` and
+``certified=False``.
 
 :func:`brute_force_margins` evaluates the p-method on a grid (or the corners) of the structural
 box: the independent cross-check that the robust bound is never optimistic.
@@ -36,10 +48,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .margins import FlutterPoint, _jf, nominal_margin, p_method_scan
+from .margins import BruteForceResult, MarginPoint, _jf, brute_force_margins, nominal_margin, p_method_scan
+from .robust_certificates import (
+    _certify_highest,
+    certify_stable_from,
+    certify_unstable_everywhere,
+    guarded_cover,
+)
 
 __all__ = ["RobustFlutterMargin", "robust_flutter_margin", "robust_flutter_range", "FlutterEvaluator",
-           "BruteForceResult", "brute_force_margins"]
+           "BruteForceResult", "brute_force_margins", "certify_stable_from", "certify_unstable_everywhere"]
 
 _SCREEN_RTOL = 1e-4  # screened values this close to the best exact value get an exact crossing
 
@@ -58,13 +76,15 @@ class RobustFlutterMargin:
     gap : float
         ``upper_bound / lower_bound - 1``.
     certified : bool
-        The bound opposite to the search side is certified (mu engine, frequency intervals).
+        The bound opposite to the search side is certified (mu engine, frequency intervals):
+        ``lower_bound`` for ``side="lowest"``, ``upper_bound`` for ``side="highest"``. The
+        other bound is a value reached by an admissible parameter set (verified).
     worst_case : dict
         Physical values of the structural parameters at the worst case.
     worst_case_normalised : dict
-    point : FlutterPoint
+    point : MarginPoint
         Exact flutter point at the worst case (LFT crossing, verified on the direct model).
-    p_method : FlutterPoint or None
+    p_method : MarginPoint or None
         p-method on the direct model at the worst case.
     p_method_agrees : bool
         ``|p_method.value / point.value - 1| <= max(gap, 1e-6)``.
@@ -86,8 +106,8 @@ class RobustFlutterMargin:
     certified: bool
     worst_case: dict
     worst_case_normalised: dict
-    point: FlutterPoint | None
-    p_method: FlutterPoint | None
+    point: MarginPoint | None
+    p_method: MarginPoint | None
     p_method_agrees: bool
     evaluations: list = field(default_factory=list)
     mu: list = field(default_factory=list)
@@ -102,8 +122,17 @@ class RobustFlutterMargin:
             return np.inf
         return self.upper_bound / self.lower_bound - 1
 
+    @property
+    def certified_bound(self) -> str | None:
+        """``"lower"`` or ``"upper"``: which bound the mu certificate proves (None: neither)."""
+        if not self.certified:
+            return None
+        return "lower" if self.side == "lowest" else "upper"
+
     def to_dict(self) -> dict:
         return {"side": self.side, "parameter": self.parameter, "lower_bound": _jf(self.lower_bound),
+                "certified_bound": self.certified_bound,
+                "reached_bound": "upper" if self.side == "lowest" else "lower",
                 "upper_bound": _jf(self.upper_bound), "gap": _jf(self.gap), "certified": self.certified,
                 "worst_case": {k: float(v) for k, v in self.worst_case.items()},
                 "worst_case_normalised": {k: float(v) for k, v in self.worst_case_normalised.items()},
@@ -147,7 +176,7 @@ class FlutterEvaluator:
     Two levels, each cached per normalised parameter set (rounded to 1e-12):
 
     * :meth:`exact` -- the exact LFT crossing (:func:`lft_builders.margins.nominal_margin`, a
-      Kronecker pencil for small models): ``(value, FlutterPoint or None)``;
+      Kronecker pencil for small models): ``(value, MarginPoint or None)``;
     * :meth:`screen` -- the p-method on the directly built model
       (:func:`lft_builders.margins.p_method_scan`): the count of unstable eigenvalues on a grid of
       spacing ``(upper - start) / (screen_points - 1)`` from ``start`` to ``screen_stop`` (default
@@ -229,7 +258,7 @@ class FlutterEvaluator:
         return self.key(x) in self._exact
 
     def exact(self, x):
-        """``(value, FlutterPoint or None)`` by the exact LFT crossing (``start`` if unstable at
+        """``(value, MarginPoint or None)`` by the exact LFT crossing (``start`` if unstable at
         ``start``, ``inf`` if no crossing)."""
         k = self.key(x)
         if k not in self._exact:
@@ -342,20 +371,6 @@ def _search(ev, start, sign, max_evals, xtol, screen=True):
     return best, f(best), evals
 
 
-def _certify_one_sided(flt, start, value, mu_options):
-    """Certified first flutter value above ``start`` over the structural box (skewed D-G mu,
-    one-sided flight interval ``[start, start + s]``, Hamiltonian frequency intervals)."""
-    from mulft.skewed import certified_skewed_margin
-
-    p = flt.parameters[flt.flight]
-    a0 = (start - p.center) / p.radius
-    s_max = (value - start) / p.radius
-    opts = dict(mu_options or {})
-    res = certified_skewed_margin(flt.system, [flt.flight], mode="one-sided", anchor=a0,
-                                  s_max=s_max, **opts)
-    return res, p.center + p.radius * (a0 + res.lower)
-
-
 def robust_flutter_margin(flt, *, side: str = "lowest", start: float | None = None,
                           certify: bool = True, max_evals: int = 40, xtol: float = 1.0 / 64,
                           mu_options: dict | None = None, screen: bool = True,
@@ -372,14 +387,21 @@ def robust_flutter_margin(flt, *, side: str = "lowest", start: float | None = No
         Flight-parameter value the search starts from (default: the lower end of its range); the
         model must be stable there for every admissible parameter set.
     certify : bool
-        Certify the lower bound of the lowest flutter value (skewed D-G mu on the one-sided
-        flight interval ``[start, search value]``, :func:`mulft.skewed.certified_skewed_margin`).
+        ``side="lowest"``: certify the lower bound (skewed D-G mu on one-sided flight intervals
+        from ``start`` towards the search value, :func:`mulft.skewed.certified_skewed_margin`).
+        ``side="highest"``: certify the upper bound (:func:`certify_unstable_everywhere` at
+        ``value (1 + eps)``, ``eps`` = 0.2 %, 0.5 %, 1 %, 2 %, 5 % until one succeeds, then two
+        bisection steps towards the last failure).
     max_evals : int
         Budget of parameter sets (corners, centre and pattern steps) in the worst-case search.
     xtol : float
         Final step (normalised units) of the pattern search (``> 0.5``: corners and centre only).
     mu_options : dict, optional
-        Passed to :func:`mulft.skewed.certified_skewed_margin` (``rtol``, ``n_grid``, ...).
+        Lowest side: passed to :func:`mulft.skewed.certified_skewed_margin` (``rtol``, ``n_grid``,
+        ``max_solves``, ...) except ``segments``, ``reach``, ``gap`` (chained segments, see
+        :func:`certify_stable_from`: e.g. ``segments=3, reach=0.95`` when one certificate up to the
+        search value stalls). Highest side: ``max_boxes``, ``max_solves`` of
+        :func:`certify_unstable_everywhere`.
     screen : bool
         Rank the corners by the p-method on the direct model first and run the exact crossing
         only where it can decide the extreme (see :class:`FlutterEvaluator`); ``False``: the exact
@@ -434,22 +456,53 @@ def robust_flutter_margin(flt, *, side: str = "lowest", start: float | None = No
         if certify and np.isfinite(value) and value > start:
             t1 = time.perf_counter()
             try:
-                opts = dict(mu_options or {})
+                opts = {k: v for k, v in (mu_options or {}).items() if k != "max_boxes"}
                 if point is not None:
                     opts.setdefault("critical_omega", point.omega_rad_s)
-                res, bound = _certify_one_sided(flt, start, value, opts)
-                mu_log.append({"interval": [start, value], "certified_to": _jf(bound),
-                               **res.to_dict()})
-                if res.certified and res.lower > 0:
+                log, _ = certify_stable_from(flt, start, value, opts)
+                bound = None
+                for iv, res in log:
+                    end = p.center + p.radius * ((iv[0] - p.center) / p.radius + res.lower)
+                    mu_log.append({**res.to_dict(), "segment": iv, "certified_to": _jf(end)})
+                    if not (res.certified and res.lower > 0):
+                        msg = f"segment {iv} not certified ({res.message})"
+                        break
+                    # a frequency cover that needs round-off precision is not trusted
+                    if res.axis is None or not guarded_cover(res.axis.intervals):
+                        mu_log[-1]["guarded"] = False
+                        msg = f"certificate of segment {iv} rejected: its cover fails the guard band"
+                        break
+                    bound = end
+                if bound is not None:
                     lower, certified = min(bound, value), True
+                    if msg:
+                        msg = f"certified up to {bound:.8g}; then {msg}"
                 else:
-                    msg = f"mu certification incomplete ({res.message}); lower bound = start"
+                    msg = f"mu certification incomplete: {msg}; lower bound = start"
             except Exception as exc:  # pragma: no cover - engine failure is reported, not hidden
                 msg = f"mu certification failed: {type(exc).__name__}: {exc}"
             times["certify"] = time.perf_counter() - t1
     else:
         lower, upper = value, np.inf
-        msg = "highest flutter value: search result (a reached value), not certified from above"
+        msg = ("highest flutter value: lower bound reached by an admissible set (verified), "
+               "upper bound not certified")
+        if certify and point is not None and np.isfinite(value):
+            t1 = time.perf_counter()
+            try:
+                kw = {k: v for k, v in (mu_options or {}).items() if k in ("max_boxes", "max_solves")}
+                cert, log = _certify_highest(flt, value, **kw)
+                mu_log += [{k: (_jf(v) if isinstance(v, float) else v) for k, v in r_.items()}
+                           for r_ in log]
+                if cert is not None:
+                    upper, certified = cert["value"], True
+                    msg = (f"upper bound certified: every admissible set is unstable at "
+                           f"{flt.flight} = {upper:.8g} (D-G mu, no imaginary-axis eigenvalue over the "
+                           f"box, unstable centre), so each flutters at or below it")
+                else:
+                    msg += f" ({log[-1]['message'] if log else 'outside the LFT range'})"
+            except Exception as exc:  # pragma: no cover - engine failure is reported, not hidden
+                msg += f"; certification failed: {type(exc).__name__}: {exc}"
+            times["certify"] = time.perf_counter() - t1
     if pm is not None and point is not None:
         tol = max(upper / lower - 1 if side == "lowest" and lower > 0 else 0.0, 1e-6)
         agrees = abs(pm.value / point.value - 1) <= tol
@@ -462,12 +515,13 @@ def robust_flutter_margin(flt, *, side: str = "lowest", start: float | None = No
 def robust_flutter_range(flt, *, start: float | None = None, certify: bool = True, max_evals: int = 40,
                          xtol: float = 1.0 / 64, xtol_highest: float | None = None,
                          mu_options: dict | None = None, screen: bool = True,
-                         evaluator: FlutterEvaluator | None = None):
+                         evaluator: FlutterEvaluator | None = None, certify_highest: bool = False):
     """Lowest and highest robust flutter values over the structural box, sharing evaluations.
 
     Equivalent to :func:`robust_flutter_margin` with ``side="lowest"`` and ``side="highest"``
-    (same arguments; ``xtol_highest`` defaults to ``xtol``; the highest side is never certified),
-    but the corner evaluations (screened and exact) are computed once for both.
+    (same arguments; ``xtol_highest`` defaults to ``xtol``; the highest side's upper bound is
+    certified only with ``certify_highest=True``), but the corner evaluations (screened and
+    exact) are computed once for both.
 
     Returns
     -------
@@ -491,68 +545,6 @@ def robust_flutter_range(flt, *, start: float | None = None, certify: bool = Tru
     common = {"start": start, "max_evals": max_evals, "screen": screen, "evaluator": ev}
     lowest = robust_flutter_margin(flt, side="lowest", certify=certify, xtol=xtol, mu_options=mu_options,
                                    **common)
-    highest = robust_flutter_margin(flt, side="highest", certify=False,
+    highest = robust_flutter_margin(flt, side="highest", certify=certify_highest, mu_options=mu_options,
                                     xtol=xtol if xtol_highest is None else xtol_highest, **common)
     return lowest, highest
-
-
-@dataclass
-class BruteForceResult:
-    """p-method flutter values on a grid of the structural box.
-
-    Attributes
-    ----------
-    values : list of dict
-        Physical structural values of each grid point.
-    flutter : ndarray
-        Flutter value (flight parameter) per point (inf: none found in the scanned range).
-    lowest, highest : float
-    argmin, argmax : dict
-        Grid points of the extremes.
-    """
-
-    values: list
-    flutter: np.ndarray
-    lowest: float
-    highest: float
-    argmin: dict
-    argmax: dict
-    time_s: float = 0.0
-
-    def to_dict(self) -> dict:
-        return {"values": [{k: float(v) for k, v in d.items()} for d in self.values],
-                "flutter": [_jf(f) for f in self.flutter], "lowest": _jf(self.lowest),
-                "highest": _jf(self.highest), "argmin": self.argmin, "argmax": self.argmax,
-                "time_s": self.time_s}
-
-
-def brute_force_margins(flt, *, points: int | str = "corners", start: float | None = None,
-                        stop: float | None = None, n_scan: int = 120) -> BruteForceResult:
-    """p-method (direct model) on the corners (``points="corners"``) or a ``points^m`` grid of the
-    structural box; the scan runs from ``start`` (default range low end) to ``stop`` (default
-    1.5 x the range high end)."""
-    t0 = time.perf_counter()
-    names = [n for n in flt.parameters if n != flt.flight]
-    p = flt.parameters[flt.flight]
-    start = p.lower if start is None else float(start)
-    stop = 1.5 * p.upper if stop is None else float(stop)
-    if points == "corners":
-        axes = [[-1.0, 1.0]] * len(names)
-    else:
-        if not isinstance(points, (int, np.integer)) or points < 2:
-            raise ValueError(f"points must be 'corners' or an integer >= 2, got {points!r}")
-        axes = [np.linspace(-1, 1, int(points)).tolist()] * len(names)
-    vals, fl = [], []
-    for combo in itertools.product(*axes):
-        phys = flt.physical(dict(zip(names, combo)))
-        st = {n: phys[n] for n in names}
-        try:
-            pt = p_method_scan(flt, start, stop, structural=st, n=n_scan)
-            f = np.inf if pt is None else pt.value
-        except ValueError:
-            f = start
-        vals.append(st)
-        fl.append(f)
-    fl = np.array(fl)
-    i, j = int(np.argmin(fl)), int(np.argmax(fl))
-    return BruteForceResult(vals, fl, float(fl[i]), float(fl[j]), vals[i], vals[j], time.perf_counter() - t0)

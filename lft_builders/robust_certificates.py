@@ -1,0 +1,318 @@
+"""Certificates behind the robust match-point bounds (used by :mod:`lft_builders.match_point`).
+
+* Lowest flutter value, **lower bound**: :func:`certify_stable_from` -- skewed D-G mu
+  (:func:`mulft.skewed.certified_skewed_margin`) on one-sided flight intervals from the start
+  value, chained in segments: no admissible structural set flutters on the certified interval.
+* Highest flutter value, **upper bound**: :func:`certify_unstable_everywhere` -- at one flight
+  value every admissible set is unstable (D-G mu with the flight block closed, no eigenvalue on
+  the imaginary axis over the box, an unstable centre; branch and bound on the box), so every set
+  has fluttered at or below that value.
+
+Both are proofs about the LFT, which equals the directly built state space identically (a rational
+identity in the parameters); nothing outside the LFT's range is certified.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .margins import _range_bounds
+
+__all__ = ["certify_stable_from", "certify_unstable_everywhere", "guarded_cover"]
+
+def certify_stable_from(flt, start: float, value: float, mu_options: dict | None = None):
+    """Certify that no admissible structural set flutters between ``start`` and a bound.
+
+    Skewed D-G mu (:func:`mulft.skewed.certified_skewed_margin`, ``mode="one-sided"``): the flight
+    block on ``[x_i, x_i + s_i]`` (re-centred there), the structural blocks over their whole box,
+    D-G certificates on Hamiltonian frequency intervals covering ``[0, inf]``, the centre stable.
+    Segments are chained: segment ``i`` starts at the certified end ``x_i`` of the previous one
+    (``x_0 = start``) and aims at ``x_i + reach (value - x_i)``. Each certificate covers its own
+    segment completely, so the union ``[start, x_n]`` is certified. A short segment near the
+    flutter value loses little: the same relative loss in ``s`` costs less in the flight
+    parameter, and the re-centred flight block is small there.
+
+    Parameters
+    ----------
+    flt : FlutterLFT
+    start : float
+        Flight-parameter value the certificate starts from (physical units).
+    value : float
+        Target (e.g. the search's worst-case flutter value); nothing beyond it is examined.
+    mu_options : dict, optional
+        ``segments`` (default 2), ``reach`` (default 0.999: each segment aims 0.1 % of the remaining
+        distance short of ``value``, so no certificate has to reach up to the crossing itself),
+        ``gap`` (stop when ``value / x - 1 <= gap``, default 1e-4); the rest goes to
+        :func:`mulft.skewed.certified_skewed_margin` (``rtol``, ``max_solves``, ``critical_omega``...).
+
+    Returns
+    -------
+    (list, float or None)
+        ``[(segment [x_i, target_i], SkewedCertificate), ...]`` and the certified bound ``x_n``
+        (None when not even the first segment was certified).
+    """
+    from mulft.skewed import certified_skewed_margin
+
+    p = flt.parameters[flt.flight]
+    opts = dict(mu_options or {})
+    segments = int(opts.pop("segments", 2))
+    reach = float(opts.pop("reach", 0.999))
+    gap = float(opts.pop("gap", 1e-4))
+    if segments < 1 or not 0 < reach <= 1:
+        raise ValueError(f"need segments >= 1 and 0 < reach <= 1, got {segments}, {reach}")
+    x, bound, log = float(start), None, []
+    for _ in range(segments):
+        target = x + reach * (value - x)
+        a0 = (x - p.center) / p.radius
+        res = certified_skewed_margin(flt.system, [flt.flight], mode="one-sided", anchor=a0,
+                                      s_max=(target - x) / p.radius, **opts)
+        log.append(([x, target], res))
+        if not (res.certified and res.lower > 0):
+            break
+        x = p.center + p.radius * (a0 + res.lower)
+        bound = x
+        if value / x - 1 <= gap:
+            break
+    return log, bound
+
+
+_LAM_MARGIN = 1e-6  # required lambda_max(Phi, D) < -margin of every certificate used in a cover
+_GUARD = 1e-7  # relative guard band on every certified frequency interval (heuristic, see guarded_cover)
+
+
+def guarded_cover(intervals, guard: float = _GUARD) -> bool:
+    """Do the certified frequency intervals still cover ``[0, inf]`` when each is shrunk by a
+    relative guard band (``lo (1 + guard)``, ``hi (1 - guard)``, dropped unless its centre
+    frequency stays inside)?
+
+    The Hamiltonian interval test (:mod:`mulft.intervals`) locates the ends of an interval from
+    imaginary-axis eigenvalues found with a relative tolerance. Next to a true crossing frequency
+    ``w*`` real mu is discontinuous and the D-G bound (exact for a real scalar) is below 1 at every
+    ``w != w*``: a cover then closes in on ``w*`` with intervals whose ends lie within round-off
+    of their own centre, and one of them can step over ``w*`` (observed: a typical-section box
+    with a crossing at 33.7553497 rad/s "covered" by an interval whose end lies 1.8e-9 relative
+    from its centre). No interval that needs such precision is trusted here, so a cover of that
+    kind fails. This is a guard against round-off, not a proof of the interval ends: the default
+    ``1e-7`` sits between that false interval and the tightest interval of a genuine tight
+    certificate seen (3.6e-6, typical-section robust margin with gap 4e-7). A rigorous fix
+    belongs in :mod:`mulft.intervals` (verified Hamiltonian eigenvalue enclosures).
+    """
+    ivs = []
+    for iv in intervals:
+        lo = iv.lo * (1 + guard) if iv.lo > 0 else 0.0
+        hi = iv.hi * (1 - guard) if np.isfinite(iv.hi) else np.inf
+        if (lo < iv.omega0 or lo == 0.0) and iv.omega0 < hi:
+            ivs.append((lo, hi))
+    cur = max((hi for lo, hi in ivs if lo == 0.0), default=None)  # w = 0 is covered by lo == 0
+    if cur is None:
+        return False
+    while np.isfinite(cur):  # `cur` is an open end: the next interval must contain it strictly
+        cur = max((hi for lo, hi in ivs if lo < cur < hi), default=None)
+        if cur is None:
+            return False
+    return True
+
+
+@dataclass
+class _DGResult:
+    """MuResult stand-in for :func:`mulft.intervals.certify_interval` (a D-G certificate)."""
+
+    upper: float
+    D: object
+    G: object
+    D_c: object = None
+
+
+def _box_plant(base, names, box):
+    """Plant with every structural block re-normalised on its sub-interval ``box[i]``."""
+    from mulft.skewed import recenter_plant
+
+    a, b_w, c_z, d_zw, st = base
+    for n, (lo, hi) in zip(names, box):
+        if (lo, hi) != (-1.0, 1.0):
+            a, b_w, c_z, d_zw = recenter_plant(a, b_w, c_z, d_zw, st, [n], lo, hi)
+    return a, b_w, c_z, d_zw, st
+
+
+def _no_axis_crossing(plant, st, prob, max_solves, level):
+    """Cover ``[0, inf]`` with Hamiltonian intervals on which D-G scalings certify
+    ``mu <= level < 1``. True when covered.
+
+    The level is kept a little below 1 on purpose. Real mu is discontinuous in frequency: next to
+    a true crossing frequency ``w*`` the D-G bound can be below 1 at every ``w != w*``, so a cover
+    at level exactly 1 closes in on ``w*`` with ever shorter intervals until round-off in the
+    Hamiltonian eigenvalues lets one of them step over ``w*`` (seen on the typical section: a
+    box with a real crossing "certified"). The D-G bound is continuous in ``w``, so at a level
+    ``< 1`` it stays above the level on a whole neighbourhood of ``w*`` and the cover fails
+    cleanly there.
+    """
+    from mulft.intervals import certify_interval
+    from mulft.skewed import DGFeasibility
+    from mulft.sweep import plant_freqresp
+
+    n_extra = [0]
+    wn = np.abs(np.linalg.eigvals(plant[0]))
+    scale = float(np.median(wn)) if wn.size and np.any(wn > 0) else 1.0
+    # march along the axis: certify at the first uncovered frequency itself (0, then the end of
+    # the last interval), so every step covers that point strictly and moves on to the next
+    # Hamiltonian crossing; a frequency where no certificate exists ends the cover (not certified)
+    cur, intervals = 0.0, []
+    for _ in range(int(max_solves)):
+        try:
+            m = plant_freqresp(*plant[:4], np.array([cur]))[0]
+        except ValueError:
+            return False, prob.n_solves + n_extra[0]
+        ok, d, g, lam = prob.solve(m / level)  # mu(m / level) < 1
+        # strictly negative with a margin: a certificate that is only round-off negative at
+        # `cur` (e.g. the previous interval's own Hamiltonian crossing, re-used by the solver)
+        # would let certify_interval extend over the next crossing (observed before this check)
+        if ok and not lam < -_LAM_MARGIN:  # solve afresh, without the solver's re-use list
+            fresh = DGFeasibility(st)
+            ok, d, g, lam = fresh.solve(m / level)
+            n_extra[0] += fresh.n_solves
+        if not ok or not lam < -_LAM_MARGIN:
+            return False, prob.n_solves + n_extra[0]
+        # m^H D m + j (level G m - m^H level G) - level^2 D < 0: a certificate at `level`
+        iv = certify_interval(plant[:4], m, cur, _DGResult(0.0, d, level * g, d), level, st, scale)
+        if iv is None or not (iv.lo < cur < iv.hi or (cur == 0.0 and iv.lo == 0.0 < iv.hi)):
+            return False, prob.n_solves + n_extra[0]
+        intervals.append(iv)
+        if np.isinf(iv.hi):
+            return guarded_cover(intervals), prob.n_solves + n_extra[0]
+        cur = iv.hi
+    return False, prob.n_solves + n_extra[0]
+
+
+def certify_unstable_everywhere(flt, value: float, *, max_boxes: int = 16, max_solves: int = 60,
+                                level: float = 0.999) -> dict:
+    """Certify that *every* admissible structural parameter set is unstable at a flight value.
+
+    At the flight-parameter value ``value`` (flight block closed) the structural blocks range
+    over their box. On a (sub-)box ``B`` the proof is:
+
+    1. the state matrix at the centre of ``B`` has at least one eigenvalue with positive real
+       part and none on the imaginary axis (eigenvalues of the re-centred plant);
+    2. D-G scalings certify ``mu(M(jw)) <= level`` (``level`` < 1, default 0.999, see below)
+       for the structural blocks of ``B`` on Hamiltonian intervals covering all of ``[0, inf]``
+       (:func:`mulft.intervals.certify_interval`, :class:`mulft.skewed.DGFeasibility`): no
+       parameter set in ``B`` (not even in ``B`` enlarged by ``1 / level``) has an eigenvalue on
+       the imaginary axis, nor an ill-posed loop (``w = inf``).
+
+    Eigenvalues move continuously over the connected box ``B``, so the number of unstable
+    eigenvalues is the same everywhere in ``B`` (at least one): every set in ``B`` is unstable.
+    When 2. fails the box is split in two along its widest side (branch and bound, at most
+    ``max_boxes`` boxes examined). Nominal stability is *not* required: the Hamiltonian test
+    needs only a plant without imaginary-axis poles. Why ``level < 1``: at level exactly 1 the
+    interval cover can close in on a true crossing frequency from both sides until round-off lets
+    an interval step over it (a false certificate was observed on the typical section); at a
+    level below 1 the D-G bound exceeds the level on a whole neighbourhood of such a frequency.
+
+    Parameters
+    ----------
+    flt : FlutterLFT
+        With a flight block and at least one structural block.
+    value : float
+        Flight-parameter value (physical units) at which instability is to be proven.
+    max_boxes : int
+        Budget of (sub-)boxes of the branch and bound.
+    max_solves : int
+        Budget of D-G solves of each axis cover.
+    level : float
+        Certified mu level, in (0, 1).
+
+    Returns
+    -------
+    dict
+        ``certified`` (bool), ``value``, ``boxes`` (certified sub-boxes, normalised), ``n_boxes``,
+        ``n_sdp``, ``time_s``, ``message`` (and ``stable_point``: normalised values of a box centre
+        found stable at ``value``, where this proof cannot succeed).
+    """
+    from mulft.crossing import close_blocks
+    from mulft.skewed import DGFeasibility
+
+    if not 0 < level < 1:
+        raise ValueError(f"level must be in (0, 1), got {level!r}")
+    t0 = time.perf_counter()
+    names = [n for n in flt.parameters if n != flt.flight]
+    p = flt.parameters[flt.flight]
+    s = flt.system
+    base = close_blocks(s.a, s.b_w, s.c_z, s.d_zw, s.structure,
+                        {flt.flight: (float(value) - p.center) / p.radius})
+    order = [b.name for b in base[4].blocks]
+    prob = DGFeasibility(base[4])
+    todo = [tuple((-1.0, 1.0) for _ in order)]
+    done, n_boxes, msg = [], 0, ""
+    out = {"certified": False, "value": float(value), "boxes": done, "n_boxes": 0, "n_sdp": 0}
+    while todo:
+        if n_boxes >= max_boxes:
+            msg = f"branch and bound stopped after {max_boxes} boxes ({len(todo)} left)"
+            break
+        box = todo.pop(0)
+        n_boxes += 1
+        try:
+            plant = _box_plant(base, order, box)
+        except ValueError:
+            msg = "ill-posed loop at a box centre"
+            break
+        ev = np.linalg.eigvals(plant[0])
+        rel = np.abs(ev.real) / np.maximum(np.abs(ev), 1e-300)
+        if np.any(rel < 1e-9):
+            msg = "an eigenvalue on the imaginary axis at a box centre"
+            break
+        if not np.any(ev.real > 0):
+            centre = {n: 0.5 * (lo + hi) for n, (lo, hi) in zip(order, box)}
+            out["stable_point"] = {n: centre[n] for n in names}
+            msg = (f"stable at the box centre {out['stable_point']} (normalised): not provable at this "
+                   f"value (a set may also flutter below it and re-stabilise)")
+            break
+        ok, _ = _no_axis_crossing(plant, base[4], prob, max_solves, level)
+        if ok:
+            done.append([list(b) for b in box])
+            continue
+        w = [hi - lo for lo, hi in box]
+        i = int(np.argmax(w))
+        lo, hi = box[i]
+        mid = 0.5 * (lo + hi)
+        todo += [box[:i] + ((lo, mid),) + box[i + 1:], box[:i] + ((mid, hi),) + box[i + 1:]]
+    else:
+        out["certified"] = True
+    out.update(n_boxes=n_boxes, n_sdp=int(prob.n_solves), time_s=time.perf_counter() - t0,
+               message=msg if not out["certified"] else
+               f"every admissible set unstable at {flt.flight} = {value:.8g} ({len(done)} box(es))")
+    return out
+
+
+_HIGHEST_STEPS = (2e-3, 5e-3, 1e-2, 2e-2, 5e-2)
+
+
+def _certify_highest(flt, reached, steps=_HIGHEST_STEPS, refine: int = 2, **kw):
+    """Smallest ``reached (1 + eps)`` (eps from ``steps``, within the LFT's range) at which every
+    admissible set is certified unstable: a certified upper bound on the highest flutter value.
+    After the first success, ``refine`` bisection steps between it and the last failure."""
+    _, hi = _range_bounds(flt)
+    log = []
+    tried = set()
+    last_fail = reached
+    for eps in steps:
+        u = min(reached * (1 + eps), hi)
+        if u <= reached or u in tried:
+            continue
+        tried.add(u)
+        r = certify_unstable_everywhere(flt, u, **kw)
+        log.append(r)
+        if r["certified"]:
+            best = r
+            for _ in range(int(refine)):
+                mid = 0.5 * (last_fail + best["value"])
+                r = certify_unstable_everywhere(flt, mid, **kw)
+                log.append(r)
+                if r["certified"]:
+                    best = r
+                else:
+                    last_fail = mid
+            return best, log
+        last_fail = u
+    return None, log
