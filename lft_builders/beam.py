@@ -346,6 +346,63 @@ class BeamWing:
         xi = np.asarray(y) / L - e
         return e, xi, L
 
+    def point_operator(self, y_m):
+        """Interpolation at one span station: ``[w, w', phi](y) = G @ u[idx]``.
+
+        Parameters
+        ----------
+        y_m : float
+            Span station [m], 0 <= y_m <= semi-span.
+
+        Returns
+        -------
+        G : (3, 6) ndarray
+            Map from the six DOFs of the element containing ``y_m`` to plunge [m], bending slope
+            [rad] and twist [rad] there.
+        idx : (6,) ndarray of int
+            Indices of those DOFs in the FULL DOF vector (node 0, the clamped root, included: subtract
+            3 for the free-DOF numbering of :meth:`fe_matrices`).
+
+        Examples
+        --------
+        >>> wing = goland_wing(n_elements=4)
+        >>> G, idx = wing.point_operator(wing.planform.semi_span_m)
+        >>> G.shape, idx.tolist()
+        ((3, 6), [9, 10, 11, 12, 13, 14])
+        """
+        y = float(y_m)
+        if not np.isfinite(y) or y < -1e-9 * self.planform.semi_span_m or \
+                y > self.planform.semi_span_m * (1 + 1e-9):
+            raise ValueError(f"y_m must lie in [0, {self.planform.semi_span_m}] m, got {y_m!r}")
+        return self._point_operator(y)
+
+    def sample(self, Phi_free, y_m):
+        """Plunge [m], bending slope [rad] and twist [rad] of free-DOF vectors at span stations.
+
+        Parameters
+        ----------
+        Phi_free : (3 n_elements, n) array
+            Columns in the free-DOF numbering of :meth:`fe_matrices`.
+        y_m : (m,) array
+            Span stations [m].
+
+        Returns
+        -------
+        w, dw, phi : (n, m) ndarrays
+
+        Examples
+        --------
+        >>> wing = goland_wing(n_elements=4)
+        >>> w, dw, ph = wing.sample(np.eye(12), [0.0, 6.096])
+        >>> w.shape, float(w[9, 1]), float(ph[11, 1])
+        ((12, 2), 1.0, 1.0)
+        """
+        Phi = np.asarray(Phi_free, dtype=float)
+        if Phi.ndim != 2 or Phi.shape[0] != 3 * self.n_elements:
+            raise ValueError(f"Phi_free must have {3 * self.n_elements} rows (3 free DOFs per node), "
+                             f"got shape {Phi.shape}")
+        return self._sample(Phi, self.planform._y(np.atleast_1d(y_m)))
+
     def _point_operator(self, y):
         """(3, 6) map from element DOFs to ``[w, w', phi]`` at station y, and the DOF indices."""
         e, xi, L = self._element_of(float(y))

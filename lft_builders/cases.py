@@ -7,17 +7,23 @@ and flutter trend; see :mod:`lft_builders.heavy_store` for the model, the tuning
 the constants were found, :mod:`lft_builders.heavy_store_fuel` for the tank and
 :mod:`lft_builders.heavy_store_aero` for the aerodynamics.
 
-Measured on the default model (DLM 6 x 14 boxes, antisymmetric image, p-k Mach sweep at sea level):
+Measured on the default model (DLM 6 x 14 boxes, antisymmetric image, p-k Mach sweep at sea level;
+``flutter_mach_vs_fuel``):
 
-=========  ======  ==========================  ==============
-fuel [lb]  state   flutter Mach (mode)         seed 000
-=========  ======  ==========================  ==============
-2600       FFF     0.76 (torsion, ~5.1 Hz)     0.70
-1500       nominal 0.58 (torsion)              0.70 (nominal)
-1300       FEF     0.56 (torsion)              0.58
-650        FEE     none below Mach 0.9         "similar to FEF"
-0          EEE     none below Mach 0.9         none below 0.9
-=========  ======  ==========================  ==============
+=========  =======  ==========================  ===========================
+fuel [lb]  state    flutter Mach (mode, Hz)     seed 000
+=========  =======  ==========================  ===========================
+2600       FFF      0.78 (torsion, 4.95)        0.70
+2000       FPF      0.69 (torsion, 5.07)        Table 3: 0.60-0.79
+1300       FEF      0.58 (torsion, 5.19)        0.58
+1000       nominal  0.71 (torsion, 5.20)        0.70 (nominal); Table 3: 0.57-0.85
+900        FEP      0.87 (torsion)              --
+650        FEE      none below Mach 0.9         "similar to FEF"
+0          EEE      none below Mach 0.9         none below 0.9
+=========  =======  ==========================  ===========================
+
+With +0.03 structural damping: 0.84 (FFF), 0.77 (2000 lb), 0.72 (FEF); none below Mach 0.9 at
+the 1000-lb nominal (shallow crossing there).
 
 Examples
 --------
@@ -44,6 +50,7 @@ from .heavy_store import (
     TARGET_FREQUENCIES_HZ,
     HeavyStoreParameters,
     HeavyStoreWing,
+    elastic_axis_sweep_tan,
     heavy_store_wing,
     store_mass_matrix,
     tune_stiffnesses,
@@ -74,7 +81,7 @@ __all__ = [
     # structure
     "NOMINAL_FUEL_LB", "TARGET_FREQUENCIES_HZ", "MODE_KINDS", "EI_ROOT_NM2", "GJ_ROOT_NM2",
     "PYLON_PITCH_STIFFNESS_NMPRAD", "PYLON_YAW_STIFFNESS_NMPRAD", "HeavyStoreParameters", "HeavyStoreWing",
-    "heavy_store_wing", "tune_stiffnesses", "store_mass_matrix",
+    "heavy_store_wing", "tune_stiffnesses", "store_mass_matrix", "elastic_axis_sweep_tan",
     # aero
     "DEFAULT_MACHS", "DEFAULT_K", "AERO_SOURCES", "heavy_store_dof_gaf", "heavy_store_gaf", "project_gaf",
     # flutter vs fuel, registry

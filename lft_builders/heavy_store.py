@@ -7,30 +7,39 @@ are not F-16 numbers.
 Model
 -----
 * A cantilever fighter-class wing (:class:`~lft_builders.structures.BeamWing`, SI): semi-span
-  4.5 m, root chord 3.4 m, tip chord 1.1 m, leading-edge sweep 35 deg, elastic axis at 40 % chord,
-  section CG at 37 %, 22 kg/m^2 of planform (about 220 kg), bending and torsion stiffness tapering
-  as chord^3, torsion stiffness 30 times higher between the root and the pylon (the pylon bay).
-  The beam runs along y with streamwise sections (bending-torsion coupling through sweep is not
-  modelled structurally; the doublet lattice sees the swept planform).
-* A wing-tip launcher + missile (rigid :class:`~lft_builders.structures.PointMass`).
+  4.5 m, root chord 3.4 m, tip chord 1.1 m, leading-edge sweep 35 deg, elastic axis at 38.5 %
+  chord, section CG at 39 %, 22 kg/m^2 of planform (about 220 kg), bending and torsion stiffness
+  tapering as chord^3, torsion stiffness 30 times higher between the root and the pylon (the pylon
+  bay). The beam runs along y with streamwise sections; the sweep enters the aerodynamics twice:
+  the doublet lattice sees the swept planform, and the streamwise incidence of each section is the
+  twist MINUS the bending washout of a swept beam, ``alpha = phi - washout_factor tan(L_ea) w'``
+  (``tan L_ea`` = 0.50, :func:`elastic_axis_sweep_tan`; an upward-bending swept-back wing loses
+  incidence). ``mode_shapes["twist_rad"]`` holds that aerodynamic incidence (what the lattice and
+  strip theory use), ``mode_shapes["structural_twist_rad"]`` the beam's own twist.
+* A wing-tip launcher + missile (rigid :class:`~lft_builders.structures.PointMass`): 145 kg, pitch
+  inertia 80 kg m^2, CG 1.5 cm ahead of the tip elastic axis.
 * A pylon fuel tank (:mod:`lft_builders.heavy_store_fuel`: three compartments, 2600 lb full, drained
-  middle -> aft -> forward) hung below the wing at ``PYLON_Y_M`` through a pylon that is flexible in
-  pitch and yaw: the tank is a rigid body with two extra degrees of freedom, its pitch ``theta`` and
-  yaw ``psi`` relative to the wing section at the pylon, restrained by the pylon springs
-  ``PYLON_PITCH_STIFFNESS_NMPRAD`` and ``PYLON_YAW_STIFFNESS_NMPRAD``. The tank's kinetic energy
-  is written exactly for small motions (translation of every part's CG from the wing's plunge,
-  roll = bending slope and pitch = twist at the pylon plus the pylon rotations about the pivot,
-  and each part's rotational inertia), so the wing mass matrix is affine in each compartment's fuel.
+  middle -> aft -> forward) hung below the wing at ``pylon_y_m`` = 2.625 m through a pylon that is
+  flexible in pitch and yaw: the tank is a rigid body with two extra degrees of freedom, its pitch
+  ``theta`` and yaw ``psi`` relative to the wing section at the pylon, restrained by the pylon
+  springs ``PYLON_PITCH_STIFFNESS_NMPRAD`` and ``PYLON_YAW_STIFFNESS_NMPRAD``. The tank's kinetic
+  energy is written exactly for small motions (translation of every part's CG from the wing's
+  plunge, roll = bending slope and pitch = twist at the pylon plus the pylon rotations about the
+  pivot, and each part's rotational inertia), so the wing mass matrix is affine in each
+  compartment's fuel.
 
 The beam has no lateral or yaw freedom, so the *tank-yaw* mode couples to the wing only through the
 lateral motion of the tank's CG, which lies below the wing (wing roll) and ahead of the pivot (tank
 yaw): it carries a little wing bending and hence a little aerodynamic force, but the tank's own
-side force is not modelled (no tank panels). The physics that matters for the flutter of seed 000,
-wing bending - wing torsion - tank pitch coupling, is fully in the planar model.
+side force is not modelled (no tank panels), nor the missile's. The physics that matters for the
+flutter of seed 000, wing bending - wing torsion coupling modulated by the tank's mass and centre
+of gravity, is fully in the planar model.
 
 Tuning (open)
 -------------
-Targets, from seed 000 Fig. 4 and the text (partially filled nominal state, ``NOMINAL_FUEL_LB``):
+Targets, from seed 000 Fig. 4 and the text, at the partially filled nominal state
+``NOMINAL_FUEL_LB`` = 1000 lb/tank (forward compartment full, middle empty, aft 350 of 650 lb;
+the seed does not give its nominal fuel, and 1000 lb is its second Table-3 state):
 
 ==========================  ===========  ====================================
 mode                        seed [Hz]    tuned by
@@ -41,21 +50,35 @@ mode                        seed [Hz]    tuned by
 4 tank pitch                7.52         ``PYLON_PITCH_STIFFNESS_NMPRAD``
 ==========================  ===========  ====================================
 
-The four stiffnesses were found by solving the four frequency equations at the nominal fuel state
-with :func:`tune_stiffnesses` (scipy ``least_squares`` on the log of the stiffnesses, all other
-constants fixed; rerun it after changing any constant); the values printed are rounded to 4
-significant digits, which keeps every frequency within 0.2 % of its target (tested within 1 %).
-The flutter behaviour (sea-level flutter of the torsion mode, flutter Mach versus fuel dipping from
-FFF to FEF and rising towards EEE, seed Fig. 9) was obtained by choosing the other constants by hand
-over about 25 trial runs of the DLM p-k Mach sweep, retuning the stiffnesses each time: the pylon
-station (mid semi-span, so that the bending frequency moves with the fuel), the stiff pylon bay
-(so that tank pitch is a pylon mode above the wing torsion mode), the tank centre above the pivot
-(no tank yaw - tank pitch veering), the tip missile CG on the elastic axis (an offset of +-2 cm
-already moves the flutter Mach by 0.1-0.3), the section CG (37 % chord: sets the flutter level)
-and the nominal fuel (1500 lb: puts the flutter minimum near FEF). The achieved numbers
-(:func:`lft_builders.cases.flutter_mach_vs_fuel`): flutter Mach 0.76 at FFF, 0.58 at the nominal
-state, 0.56 at FEF, stable up to Mach 0.9 from about 1150 lb down to EEE. The seed has 0.70 at FFF,
-0.58 at FEF, FEE "similar to FEF" and EEE stable to 0.9, and 0.70 at its own nominal state.
+The four stiffnesses are the solution of the four frequency equations at the nominal state by
+:func:`tune_stiffnesses` (Newton on the log of the stiffnesses, all other constants fixed; rerun it
+after changing any constant), rounded to 4 significant digits (every frequency within 0.1 % of its
+target, tested within 1 %). The other constants were chosen by hand and by a Nelder-Mead search
+over tip-store inertia, mass and CG offset, section CG, elastic axis, pylon station, tank position
+and nominal fuel (objective: the seed's flutter numbers below; DLM p-k Mach sweeps at sea level),
+then rounded:
+
+* ``washout_factor = 1`` (the swept beam's kinematic washout): without it the wing's torsional
+  divergence tendency makes the lower branch dive and the flutter is a hump mode whose peak
+  negative damping is below 0.03, so the seed's +0.03 damping corner removes it. With it the
+  bending frequency rises with airspeed and the torsion frequency falls toward it: classical
+  bending-torsion flutter of the torsion branch, steep at the full-tank end (dg/dMach about 0.4 at
+  2000 lb: +0.03 damping delays flutter by about 0.08 Mach instead of removing it).
+* The tip missile 1.5 cm ahead of the elastic axis and the section CG 0.5 % chord behind it set
+  the flutter level (the flutter Mach is sensitive to both offsets; the tip store's pitch inertia
+  sets how fast the torsion frequency falls with dynamic pressure).
+* The pylon at 58 % semi-span makes the bending frequency move with the fuel (4.1 Hz full, 5.7 Hz
+  empty): draining the middle compartment (FFF -> FEF) brings bending toward torsion and lowers the
+  flutter Mach; draining the aft one moves the tank CG forward (mass balance), and the flutter Mach
+  rises again.
+
+Achieved (:func:`lft_builders.cases.flutter_mach_vs_fuel`, DLM, p-k, sea level; seed in brackets):
+flutter Mach 0.78 at FFF [0.70], 0.69 at 2000 lb, 0.58 at FEF [0.58], 0.71 at the 1000-lb nominal
+[0.70 nominal, 0.696 p-k], 0.87 at 900 lb, stable to Mach 0.9 from about 850 lb down to EEE (FEE
+and EEE) [seed: FEE similar to FEF, EEE stable to 0.9]; torsion mode at 4.9-5.2 Hz throughout.
+Still different from the seed: FEE does not flutter below Mach 0.9 here (the rise after FEF is
+steeper than the F-16's), and at the nominal state itself the crossing is shallow (the seed says
+the same of FEF): +0.03 damping removes flutter there below Mach 0.9.
 
 Examples
 --------
@@ -82,6 +105,7 @@ __all__ = [
     "HeavyStoreWing",
     "heavy_store_wing",
     "tune_stiffnesses",
+    "elastic_axis_sweep_tan",
     "NOMINAL_FUEL_LB",
     "TARGET_FREQUENCIES_HZ",
     "MODE_KINDS",
@@ -92,22 +116,23 @@ __all__ = [
 ]
 
 # ------------------------------------------------------------------------------ tuned constants
-NOMINAL_FUEL_LB = 1500.0
+NOMINAL_FUEL_LB = 1000.0
 """Nominal, partially filled fuel state [lb per tank] (seed: "partially filled wing pylon tanks",
-amount not given): the middle compartment holds 200 of its 1300 lb."""
+amount not given; 1000 lb is also the second Table-3 state): forward compartment full (650 lb),
+middle empty, aft 350 of its 650 lb (``FEP``)."""
 
 TARGET_FREQUENCIES_HZ = (4.93, 5.35, 7.22, 7.52)
 """Seed 000 Fig. 4: wing bending, wing torsion, tank (PT) yaw, tank pitch [Hz]."""
 
 MODE_KINDS = ("wing bending", "wing torsion", "tank yaw", "tank pitch")
 
-EI_ROOT_NM2 = 1.492e7
+EI_ROOT_NM2 = 1.706e7
 """Root bending stiffness [N m^2] (tuned: mode 1 = 4.93 Hz at the nominal state)."""
-GJ_ROOT_NM2 = 2.074e6
+GJ_ROOT_NM2 = 2.071e6
 """Root torsional stiffness [N m^2] (tuned: mode 2 = 5.35 Hz)."""
-PYLON_PITCH_STIFFNESS_NMPRAD = 5.704e6
+PYLON_PITCH_STIFFNESS_NMPRAD = 4.660e6
 """Pylon pitch spring [N m / rad] (tuned: tank pitch mode = 7.52 Hz)."""
-PYLON_YAW_STIFFNESS_NMPRAD = 3.340e6
+PYLON_YAW_STIFFNESS_NMPRAD = 2.692e6
 """Pylon yaw spring [N m / rad] (tuned: tank yaw mode = 7.22 Hz)."""
 
 
@@ -124,8 +149,8 @@ class HeavyStoreParameters:
     root_chord_m: float = 3.4
     tip_chord_m: float = 1.1
     sweep_le_deg: float = 35.0
-    elastic_axis_fraction: float = 0.40
-    section_cg_fraction: float = 0.37  # section CG 3 % chord AHEAD of the EA
+    elastic_axis_fraction: float = 0.385
+    section_cg_fraction: float = 0.39  # section CG 0.5 % chord aft of the EA
     mass_per_area_kgpm2: float = 22.0
     pitch_gyration_fraction: float = 0.25  # radius of gyration about the EA / chord
     bending_taper_exponent: float = 3.0  # EI ~ (c / c_root)^n
@@ -134,18 +159,20 @@ class HeavyStoreParameters:
     ei_root_nm2: float = EI_ROOT_NM2
     gj_root_nm2: float = GJ_ROOT_NM2
     # pylon and tank
-    pylon_y_m: float = 2.25  # mid semi-span, on an element boundary for even n_elements
+    pylon_y_m: float = 2.625  # 58 % semi-span, a node for n_elements = 12 or 24
     pivot_x_m: float = -0.10  # pylon pivot, from the EA (aft +), above the tank centre
     pivot_z_m: float = -0.35  # below the EA
-    tank_centre_x_m: float = -0.10  # tank geometric centre from the EA (forward -)
+    tank_centre_x_m: float = -0.05  # tank geometric centre from the EA (forward -)
     tank_axis_z_m: float = -0.75
     pylon_pitch_stiffness_nmprad: float = PYLON_PITCH_STIFFNESS_NMPRAD
     pylon_yaw_stiffness_nmprad: float = PYLON_YAW_STIFFNESS_NMPRAD
     # wing-tip launcher + missile
-    tip_mass_kg: float = 135.0
-    tip_x_offset_m: float = 0.0
-    tip_pitch_inertia_kgm2: float = 75.0
+    tip_mass_kg: float = 145.0
+    tip_x_offset_m: float = -0.015  # missile CG 1.5 cm ahead of the tip EA
+    tip_pitch_inertia_kgm2: float = 80.0
     tip_roll_inertia_kgm2: float = 2.0
+    # aerodynamics: bending-slope washout of the swept beam seen by the lattice (1 full, 0 none)
+    washout_factor: float = 1.0
 
     def planform(self) -> WingPlanform:
         return WingPlanform(self.semi_span_m, self.root_chord_m, self.tip_chord_m, self.sweep_le_deg)
@@ -186,6 +213,19 @@ def store_mass_matrix(params: HeavyStoreParameters, state: FuelState) -> np.ndar
     return Ms
 
 
+def elastic_axis_sweep_tan(params: HeavyStoreParameters) -> float:
+    """``tan`` of the elastic-axis sweep, ``d x_ea / dy`` (constant on the straight-tapered planform).
+
+    Examples
+    --------
+    >>> round(elastic_axis_sweep_tan(HeavyStoreParameters(elastic_axis_fraction=0.4)), 4)
+    0.4958
+    """
+    pf = params.planform()
+    return float(np.tan(np.radians(pf.sweep_le_deg))
+                 + params.elastic_axis_fraction * (pf.tip_chord_m - pf.root_chord_m) / pf.semi_span_m)
+
+
 def _wing(params: HeavyStoreParameters, n_elements: int, damping_g) -> BeamWing:
     pf = params.planform()
     cr = params.root_chord_m
@@ -213,7 +253,7 @@ def _wing(params: HeavyStoreParameters, n_elements: int, damping_g) -> BeamWing:
 
 def _pylon_operator(wing: BeamWing, y_m: float) -> np.ndarray:
     """(3, n_free) map from the beam's free DOFs to ``[w, w', phi]`` at station y."""
-    G, idx = wing._point_operator(y_m)
+    G, idx = wing.point_operator(y_m)
     n_free = 3 * wing.n_elements
     P = np.zeros((3, n_free))
     for col, gi in enumerate(idx):
@@ -370,7 +410,7 @@ class HeavyStoreWing:
         b = self.params.planform().semi_chord(sh["y_m"])
         for i, f in enumerate(self.frequencies_hz()):
             (ln,) = ax.plot(sh["y_m"], sh["plunge_m"][i], label=f"{i + 1}: {self.mode_kinds[i]} {f:.2f} Hz")
-            ax.plot(sh["y_m"], b * sh["twist_rad"][i], "--", color=ln.get_color())
+            ax.plot(sh["y_m"], b * sh["structural_twist_rad"][i], "--", color=ln.get_color())
         ax.axvline(self.params.pylon_y_m, color="k", lw=0.5)
         ax.set_xlabel("span y [m]")
         ax.set_ylabel("plunge (solid), b x twist (dashed) [m per unit modal coordinate]")
@@ -410,6 +450,9 @@ def _check_params(params):
               "mass_per_area_kgpm2"):
         if getattr(params, k) <= 0:
             raise ValueError(f"HeavyStoreParameters.{k} must be > 0, got {getattr(params, k)}")
+    if not 0.0 <= params.washout_factor <= 1.5:
+        raise ValueError(f"HeavyStoreParameters.washout_factor must be within [0, 1.5] (1 = the swept beam's "
+                         f"kinematic washout), got {params.washout_factor}")
     if not 0 < params.pylon_y_m < params.semi_span_m:
         raise ValueError(f"pylon_y_m must lie inside the span (0, {params.semi_span_m}) m, "
                          f"got {params.pylon_y_m}")
@@ -470,7 +513,7 @@ def heavy_store_wing(fuel_lb_per_tank=NOMINAL_FUEL_LB, *, n_modes: int = 4, n_el
     lam = np.clip(lam, 0.0, None)
     ns = int(n_sample_per_element)
     y = np.linspace(0.0, params.semi_span_m, n_elements * ns + 1)
-    w, dw, ph = wing._sample(V[:nb], y)
+    w, dw, ph = wing.sample(V[:nb], y)
     b = params.planform().semi_chord(y)
     tip = np.where(np.abs(w[:, -1]) >= np.abs(ph[:, -1] * b[-1]), w[:, -1], ph[:, -1] * b[-1])
     big = np.abs(V[nb:]).max(axis=0) > np.abs(np.concatenate([w, ph * b], axis=1)).max(axis=1)
@@ -479,7 +522,10 @@ def heavy_store_wing(fuel_lb_per_tank=NOMINAL_FUEL_LB, *, n_modes: int = 4, n_el
     V, w, dw, ph = V * sgn, w * sgn[:, None], dw * sgn[:, None], ph * sgn[:, None]
     kinds = _classify(V, K, nb)
     names = [f"{i + 1} {k}" for i, k in enumerate(kinds)]
-    shapes = {"y_m": y, "plunge_m": w, "twist_rad": ph, "slope_rad": dw, "x_ea_m": wing.x_ea_m(y),
+    # the aerodynamic (streamwise) incidence includes the swept beam's bending washout
+    ph_aero = ph - params.washout_factor * elastic_axis_sweep_tan(params) * dw
+    shapes = {"y_m": y, "plunge_m": w, "twist_rad": ph_aero, "structural_twist_rad": ph, "slope_rad": dw,
+              "x_ea_m": wing.x_ea_m(y),
               "planform": params.planform(), "frequencies_rad": np.sqrt(lam), "normalisation": "mass",
               "fe_vectors": V, "tank_pitch_rad": V[nb], "tank_yaw_rad": V[nb + 1], "mode_kinds": kinds}
     modal = ModalModel(np.eye(n), np.diag(lam), damping_g=damping_g, names=names, mode_shapes=shapes)
@@ -491,12 +537,14 @@ def tune_stiffnesses(params: HeavyStoreParameters | None = None, *, fuel_lb_per_
                      tol: float = 1e-6):
     """Solve for (EI_root, GJ_root, pylon yaw, pylon pitch stiffness) giving the target frequencies.
 
-    The four lowest frequencies (ascending) are matched to the ascending targets by Newton iteration
-    on ``ln s`` (the log stiffness scales) with the exact Rayleigh-quotient Jacobian
+    Newton iteration on ``ln s`` (the log stiffness scales) with the exact Rayleigh-quotient Jacobian
     ``d ln omega_i^2 / d ln s_k = share_ik``, the strain-energy share of stiffness k (EI, GJ, pylon
     yaw spring, pylon pitch spring) in mode i (steps limited to a factor e^0.5), until
-    ``max |ln(f / f_target)| < tol``. Check the resulting ``mode_kinds``: the targets are meant as
-    bending, torsion, tank yaw, tank pitch.
+    ``max |ln(f / f_target)| < tol``. First each target is matched to the mode (of the six lowest)
+    with the largest share of its stiffness, one-to-one (so bending stays bending when a start
+    point has the modes in another order); if that does not end with the four targets as the four
+    lowest modes in order, the four lowest frequencies are matched to the ascending targets. Check
+    the resulting ``mode_kinds``: the targets are meant as bending, torsion, tank yaw, tank pitch.
 
     Parameters
     ----------
@@ -524,18 +572,32 @@ def tune_stiffnesses(params: HeavyStoreParameters | None = None, *, fuel_lb_per_
     cols = [0, 1, 3, 2]  # strain-energy columns of bending, torsion, tank yaw, tank pitch
     names = ("ei_root_nm2", "gj_root_nm2", "pylon_yaw_stiffness_nmprad", "pylon_pitch_stiffness_nmprad")
 
-    def assigned(par):
-        m = heavy_store_wing(fuel_lb_per_tank, n_modes=4, n_elements=n_elements, params=par)
-        share = _strain_energy_split(m.mode_vectors, m.K_fe, m.n_beam_dofs)[:, cols]  # (4, 4)
-        return m.frequencies_hz(), share
+    def assigned(par, by_kind):
+        m = heavy_store_wing(fuel_lb_per_tank, n_modes=6, n_elements=n_elements, params=par)
+        share = _strain_energy_split(m.mode_vectors, m.K_fe, m.n_beam_dofs)[:, cols]  # (6, 4)
+        f = m.frequencies_hz()
+        if by_kind:  # target k <-> the mode with the largest share of stiffness k (one-to-one)
+            from scipy.optimize import linear_sum_assignment
 
-    for _ in range(max_iter):
-        f, J = assigned(p)
-        r = np.log((tgt / f) ** 2)
-        if np.max(np.abs(r)) < 2 * tol:
-            return p, f
-        step = np.linalg.lstsq(J, r, rcond=None)[0]
-        step *= min(1.0, 0.5 / max(np.max(np.abs(step)), 1e-300))
-        p = replace(p, **{nm: getattr(p, nm) * float(np.exp(st)) for nm, st in zip(names, step)})
+            rows, kinds = linear_sum_assignment(-share)
+            sel = np.empty(4, dtype=int)
+            sel[kinds] = rows
+        else:
+            sel = np.arange(4)
+        return f[sel], share[sel], f[:4], sel
+
+    for by_kind in (True, False):
+        q = p
+        for _ in range(max_iter):
+            f, J, f4, sel = assigned(q, by_kind)
+            r = np.log((tgt / f) ** 2)
+            if np.max(np.abs(r)) < 2 * tol:
+                m = heavy_store_wing(fuel_lb_per_tank, n_modes=4, n_elements=n_elements, params=q)
+                if not by_kind or (np.array_equal(sel, np.arange(4)) and m.mode_kinds == list(MODE_KINDS)):
+                    return q, f4
+                break  # matched by kind, but not as the four lowest modes in order: try ascending
+            step = np.linalg.lstsq(J, r, rcond=None)[0]
+            step *= min(1.0, 0.5 / max(np.max(np.abs(step)), 1e-300))
+            q = replace(q, **{nm: getattr(q, nm) * float(np.exp(st)) for nm, st in zip(names, step)})
     raise RuntimeError(f"tune_stiffnesses did not converge: frequencies {np.round(f, 4).tolist()} Hz "
                        f"vs targets {tgt.tolist()}")

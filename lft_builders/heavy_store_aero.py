@@ -8,6 +8,11 @@ projection is exact (the GAFs are bilinear in the mode shapes). The tank carries
 panels (its own lift and side force are neglected); its pylon DOFs get aerodynamic forces only
 through the wing motion they induce.
 
+The incidence each DOF shape presents to the lattice is the swept beam's streamwise angle,
+``twist - washout_factor * tan(L_ea) * bending slope`` (:func:`~lft_builders.heavy_store.
+elastic_axis_sweep_tan`; upward bending of a swept-back wing washes the tip out), the same as in
+the modes' ``mode_shapes["twist_rad"]``, so a direct DLM run on a model's modes equals the projection.
+
 Default table: Mach 0.4-0.9 (step 0.1, the seed's fitting range), 14 reduced frequencies
 ``k = omega b_ref / V`` from 0 to 1 with ``b_ref`` = half the mean geometric chord (1.125 m), 6 x 14
 doublet-lattice boxes on the half wing with the antisymmetric image (seed 000 uses antisymmetric
@@ -22,7 +27,7 @@ import time
 import numpy as np
 
 from .aero.table import GAFTable
-from .heavy_store import HeavyStoreParameters, HeavyStoreWing, _check_params, _wing
+from .heavy_store import HeavyStoreParameters, HeavyStoreWing, _check_params, _wing, elastic_axis_sweep_tan
 from .modal import ModalModel
 
 __all__ = ["DEFAULT_MACHS", "DEFAULT_K", "AERO_SOURCES", "heavy_store_dof_gaf", "heavy_store_gaf",
@@ -60,9 +65,11 @@ def _dof_modal(params: HeavyStoreParameters, n_elements: int, n_sample_per_eleme
     wing = _wing(params, n_elements, 0.0)
     nb = 3 * n_elements
     y = np.linspace(0.0, params.semi_span_m, n_elements * n_sample_per_element + 1)
-    w, dw, ph = wing._sample(np.eye(nb), y)
-    shapes = {"y_m": y, "plunge_m": w, "twist_rad": ph, "slope_rad": dw, "x_ea_m": wing.x_ea_m(y),
-              "planform": params.planform()}
+    w, dw, ph = wing.sample(np.eye(nb), y)
+    # streamwise angle of the swept beam: twist minus the bending-slope washout, phi - tan(L_ea) w'
+    ph_aero = ph - params.washout_factor * elastic_axis_sweep_tan(params) * dw
+    shapes = {"y_m": y, "plunge_m": w, "twist_rad": ph_aero, "slope_rad": dw, "x_ea_m": wing.x_ea_m(y),
+              "planform": params.planform(), "structural_twist_rad": ph}
     return ModalModel(np.eye(nb), np.eye(nb), names=[f"dof {i}" for i in range(nb)], mode_shapes=shapes)
 
 
@@ -73,14 +80,14 @@ def _b_ref(params: HeavyStoreParameters) -> float:
 def _geometry_key(params: HeavyStoreParameters) -> tuple:
     """The parameters the DOF-basis GAFs depend on (planform and elastic axis only)."""
     return (params.semi_span_m, params.root_chord_m, params.tip_chord_m, params.sweep_le_deg,
-            params.elastic_axis_fraction)
+            params.elastic_axis_fraction, params.washout_factor)
 
 
 @functools.lru_cache(maxsize=8)
 def _dof_gaf_cached(geometry, n_elements, mach, k, aero, n_chord, n_span, symmetry, n_strips):
-    s, cr, ct, sw, fea = geometry
+    s, cr, ct, sw, fea, wo = geometry
     params = HeavyStoreParameters(semi_span_m=s, root_chord_m=cr, tip_chord_m=ct, sweep_le_deg=sw,
-                                  elastic_axis_fraction=fea)
+                                  elastic_axis_fraction=fea, washout_factor=wo)
     mm = _dof_modal(params, n_elements)
     b = _b_ref(params)
     t0 = time.perf_counter()

@@ -8,6 +8,8 @@ projection of the DOF-basis table.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -171,15 +173,47 @@ def test_pk_and_k_method_agree_at_nominal(dlm_available):
 
 
 def test_fig9_trend_dip_then_rise(dlm_available):
-    r = cases.flutter_mach_vs_fuel(["FFF", cases.NOMINAL_FUEL_LB, "FEF", "FEE", "EEE"], aero="dlm")
-    m_fff, m_nom, m_fef, m_fee, m_eee = r.flutter_mach
+    """Seed 000 Fig. 9 and text: FFF 0.70 -> FEF 0.58 (dip), rise again after FEF, nominal ~0.70,
+    torsion-mode flutter; EEE stable to Mach 0.9. (FEE: stable here, 'similar to FEF' in the seed.)"""
+    r = cases.flutter_mach_vs_fuel(["FFF", 2000, "FEF", cases.NOMINAL_FUEL_LB, "FEE", "EEE"], aero="dlm")
+    m_fff, m_2000, m_fef, m_nom, m_fee, m_eee = r.flutter_mach
     assert not r.unstable_at_start.any()
-    assert m_fff > m_nom > m_fef  # dip from FFF to FEF
-    assert 0.5 < m_nom < 0.75 and r.mode_kind[1] == "wing torsion"
-    for m_late in (m_fee, m_eee):  # rise again: no flutter below Mach 0.9, or above FEF
-        assert np.isnan(m_late) or m_late > m_fef
+    assert m_fff > m_2000 > m_fef  # dip from FFF to FEF
+    assert m_fef == pytest.approx(0.58, abs=0.02)  # seed FEF
+    assert m_nom > m_fef + 0.05  # rise again after FEF (aft compartment drained: tank CG forward)
+    assert m_nom == pytest.approx(0.70, abs=0.03)  # seed nominal (p-k 0.696, Fig. 8 0.70)
+    assert all(k == "wing torsion" for k in r.mode_kind[:4])
+    assert all(4.8 < f < 5.35 for f in r.frequency_hz[:4])  # near the 5.35 Hz torsion mode (seed LCO)
+    assert np.isnan(m_eee) and np.isnan(m_fee)  # documented: stable to Mach 0.9
     d = r.to_dict()
-    assert d["labels"] == ["FFF", "FPF", "FEF", "FEE", "EEE"] and d["flutter_mach"][-1] is None
+    assert d["labels"] == ["FFF", "FPF", "FEF", "FEP", "FEE", "EEE"] and d["flutter_mach"][-1] is None
+
+
+def test_added_damping_delays_classical_flutter(dlm_available):
+    """Seed Table 3: +0.03 structural damping raises the flutter Mach (the 'highest' corner) but the
+    wing still flutters below Mach 0.9 at 2000 lb/tank; a steeper rise at FFF than at FEF."""
+    g0 = cases.flutter_mach_vs_fuel(["FFF", 2000, "FEF"], aero="dlm").flutter_mach
+    g3 = cases.flutter_mach_vs_fuel(["FFF", 2000, "FEF"], aero="dlm", damping_g=0.03).flutter_mach
+    assert np.all(np.isfinite(g3)) and np.all(g3 < 0.9)
+    assert np.all(g3 - g0 > 0.04) and np.all(g3 - g0 < 0.2)
+
+
+def test_washout_kinematics():
+    """Aerodynamic incidence = structural twist - tan(L_ea) x bending slope (swept-beam washout)."""
+    p = cases.HeavyStoreParameters()
+    pf = p.planform()
+    x_ea = lambda y: pf.x_le(y) + p.elastic_axis_fraction * pf.chord(y)  # noqa: E731
+    assert cases.elastic_axis_sweep_tan(p) == pytest.approx((x_ea(4.0) - x_ea(1.0)) / 3.0, rel=1e-12)
+    m = cases.heavy_store_wing(n_modes=2)
+    sh = m.modal.mode_shapes
+    np.testing.assert_allclose(sh["twist_rad"],
+                               sh["structural_twist_rad"] - cases.elastic_axis_sweep_tan(p) * sh["slope_rad"],
+                               rtol=1e-12, atol=1e-15)
+    m0 = cases.heavy_store_wing(n_modes=2, params=replace(p, washout_factor=0.0))
+    sh0 = m0.modal.mode_shapes
+    np.testing.assert_allclose(sh0["twist_rad"], sh0["structural_twist_rad"])
+    with pytest.raises(ValueError, match="washout_factor"):
+        cases.heavy_store_wing(params=replace(p, washout_factor=-1.0))
 
 
 def test_case_registry():
