@@ -50,14 +50,17 @@ import numpy as np
 
 from .margins import BruteForceResult, MarginPoint, _jf, brute_force_margins, nominal_margin, p_method_scan
 from .robust_certificates import (
+    StableBoxCertificate,
     _certify_highest,
+    certify_stable_box,
     certify_stable_from,
     certify_unstable_everywhere,
     guarded_cover,
 )
 
 __all__ = ["RobustFlutterMargin", "robust_flutter_margin", "robust_flutter_range", "FlutterEvaluator",
-           "BruteForceResult", "brute_force_margins", "certify_stable_from", "certify_unstable_everywhere"]
+           "BruteForceResult", "brute_force_margins", "certify_stable_from", "certify_unstable_everywhere",
+           "certify_stable_box", "StableBoxCertificate"]
 
 _SCREEN_RTOL = 1e-4  # screened values this close to the best exact value get an exact crossing
 
@@ -400,7 +403,11 @@ def robust_flutter_margin(flt, *, side: str = "lowest", start: float | None = No
         Lowest side: passed to :func:`mulft.skewed.certified_skewed_margin` (``rtol``, ``n_grid``,
         ``max_solves``, ...) except ``segments``, ``reach``, ``gap`` (chained segments, see
         :func:`certify_stable_from`: e.g. ``segments=3, reach=0.95`` when one certificate up to the
-        search value stalls). Highest side: ``max_boxes``, ``max_solves`` of
+        search value stalls); ``method="boxes"`` certifies a fixed target ``value (1 - g)``
+        (``target_gaps``, default 0.2 %, 0.5 %, 0.8 %) with branch and bound on the structural box
+        (:func:`lft_builders.robust_certificates.certify_stable_box`; ``max_boxes``, ``max_solves``
+        (default 400), ``max_time``), the route for several real structural blocks (Goland wing,
+        store mass and stiffness). Highest side: ``max_boxes``, ``max_solves`` of
         :func:`certify_unstable_everywhere`.
     screen : bool
         Rank the corners by the p-method on the direct model first and run the exact crossing
@@ -456,7 +463,8 @@ def robust_flutter_margin(flt, *, side: str = "lowest", start: float | None = No
         if certify and np.isfinite(value) and value > start:
             t1 = time.perf_counter()
             try:
-                opts = {k: v for k, v in (mu_options or {}).items() if k != "max_boxes"}
+                opts = {k: v for k, v in (mu_options or {}).items()
+                        if k != "max_boxes" or (mu_options or {}).get("method") == "boxes"}
                 if point is not None:
                     opts.setdefault("critical_omega", point.omega_rad_s)
                 log, _ = certify_stable_from(flt, start, value, opts)

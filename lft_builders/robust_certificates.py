@@ -21,7 +21,8 @@ import numpy as np
 
 from .margins import _range_bounds
 
-__all__ = ["certify_stable_from", "certify_unstable_everywhere", "guarded_cover"]
+__all__ = ["StableBoxCertificate", "certify_stable_box", "certify_stable_from", "certify_unstable_everywhere",
+           "guarded_cover"]
 
 def certify_stable_from(flt, start: float, value: float, mu_options: dict | None = None):
     """Certify that no admissible structural set flutters between ``start`` and a bound.
@@ -47,6 +48,11 @@ def certify_stable_from(flt, start: float, value: float, mu_options: dict | None
         distance short of ``value``, so no certificate has to reach up to the crossing itself),
         ``gap`` (stop when ``value / x - 1 <= gap``, default 1e-4); the rest goes to
         :func:`mulft.skewed.certified_skewed_margin` (``rtol``, ``max_solves``, ``critical_omega``...).
+        ``method="boxes"`` instead certifies fixed targets ``value (1 - g)`` for ``g`` in
+        ``target_gaps`` (default ``(0.002, 0.005, 0.008)``, first success wins) by
+        :func:`certify_stable_box` (branch and bound on the structural box; its keywords
+        ``max_boxes``, ``max_solves``, ``max_time``, ``n_grid`` are passed on): the route for
+        several real structural blocks, where one chain needs a long frequency cover.
 
     Returns
     -------
@@ -58,6 +64,8 @@ def certify_stable_from(flt, start: float, value: float, mu_options: dict | None
 
     p = flt.parameters[flt.flight]
     opts = dict(mu_options or {})
+    if opts.pop("method", "chain") == "boxes":
+        return _stable_from_boxes(flt, start, value, opts)
     segments = int(opts.pop("segments", 2))
     reach = float(opts.pop("reach", 0.999))
     gap = float(opts.pop("gap", 1e-4))
@@ -77,6 +85,244 @@ def certify_stable_from(flt, start: float, value: float, mu_options: dict | None
         if value / x - 1 <= gap:
             break
     return log, bound
+
+
+# ----------------------------------------------------------------------------------------------
+# lowest flutter value, fixed target: branch and bound on the structural box
+# ----------------------------------------------------------------------------------------------
+
+@dataclass
+class StableBoxCertificate:
+    """Result of :func:`certify_stable_box`.
+
+    Attributes
+    ----------
+    certified : bool
+        True when every leaf box is certified: no admissible structural set flutters with the
+        flight parameter in ``[start, bound]``.
+    start, target, bound : float
+        Flight-parameter values (physical units); ``bound`` is the certified end (``start + r s``
+        with the certified normalised size ``s``, a hair below ``target``), None if not certified.
+    leaves : list of dict
+        Certified sub-boxes: ``box`` (normalised ``[lo, hi]`` per structural block), ``n_sdp``,
+        ``n_intervals`` (Hamiltonian frequency intervals of its cover), ``time_s``.
+    failed : list of dict
+        Boxes that were split (or left over), with the message of their attempt.
+    n_boxes, n_sdp : int
+        Boxes examined and full D-G solves in all.
+    time_s : float
+    message : str
+    certificates : list
+        :class:`mulft.skewed.SkewedCertificate` of each leaf (not in ``to_dict``).
+    """
+
+    certified: bool
+    start: float
+    target: float
+    bound: float | None
+    leaves: list
+    failed: list
+    n_boxes: int
+    n_sdp: int
+    time_s: float
+    message: str
+    certificates: list
+
+    def to_dict(self) -> dict:
+        return {"certified": bool(self.certified), "start": float(self.start), "target": float(self.target),
+                "bound": None if self.bound is None else float(self.bound), "leaves": self.leaves,
+                "failed": self.failed, "n_boxes": int(self.n_boxes), "n_sdp": int(self.n_sdp),
+                "time_s": float(self.time_s), "message": self.message}
+
+    def plot(self, ax=None, names=None):
+        """Leaf boxes of the first two structural blocks (green: certified, red: split)."""
+        import matplotlib.pyplot as plt
+        from matplotlib.patches import Rectangle
+
+        if ax is None:
+            _, ax = plt.subplots()
+        for rows, colour in ((self.failed, "r"), (self.leaves, "g")):
+            for row in rows:
+                b = row["box"]
+                (x0, x1), (y0, y1) = b[0], b[1] if len(b) > 1 else (-1.0, 1.0)
+                ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, ec=colour))
+        ax.set_xlim(-1.05, 1.05)
+        ax.set_ylim(-1.05, 1.05)
+        if names:
+            ax.set_xlabel(f"{names[0]} (normalised)")
+            if len(names) > 1:
+                ax.set_ylabel(f"{names[1]} (normalised)")
+        return ax
+
+
+def _split_box(plant, st, order, box):
+    """Split ``box`` in two along the side with the largest ``width x influence`` (influence of a
+    block: ``||Bw[:, blk]|| ||Cz[blk, :]||`` of the box's re-centred plant)."""
+    _, b_w, c_z, _ = plant[:4]
+    score = []
+    for n, (lo, hi) in zip(order, box):
+        i = st.index(n)
+        infl = np.linalg.norm(b_w[:, st.row_slice(i)], 2) * np.linalg.norm(c_z[st.col_slice(i), :], 2)
+        score.append((hi - lo) * max(infl, 1e-300) if hi > lo else -1.0)
+    i = int(np.argmax(score))
+    lo, hi = box[i]
+    mid = 0.5 * (lo + hi)
+    return [box[:i] + ((lo, mid),) + box[i + 1:], box[:i] + ((mid, hi),) + box[i + 1:]]
+
+
+def certify_stable_box(flt, start: float, target: float, *, max_boxes: int = 8, max_solves: int = 400,
+                       max_time: float | None = None, n_grid: int = 16, max_pieces: int = 12,
+                       max_rounds: int = 3, critical_omega: float | None = None) -> StableBoxCertificate:
+    """Certify that no admissible structural set flutters with the flight parameter in
+    ``[start, target]``, by branch and bound on the structural box.
+
+    On a (sub-)box ``B`` of the structural blocks (each re-normalised on its side of ``B``,
+    :func:`mulft.skewed.recenter_plant`) the flight block on ``[start, target]`` is certified by
+    a chain of one-sided skewed D-G certificates (:func:`mulft.skewed.certified_skewed_margin`,
+    ``s_max`` = the whole interval, one piece when it certifies at once): the centre of each
+    piece ``B x [x_i, x_i+1]`` is stable and D-G scalings certify ``mu <= 1`` on Hamiltonian
+    frequency intervals covering ``[0, inf]`` (the last piece's cover passes :func:`guarded_cover`;
+    every cover is built on guard-banded intervals, :func:`mulft.intervals._guarded`). When that
+    fails, ``B`` is split in two along the side with the largest width times influence and both
+    halves are examined; the union of the certified leaves is the whole box, so the claim holds
+    on all of it. Nothing is claimed unless every leaf is certified.
+
+    Why a fixed target and a large cover budget: near the lowest flutter value the flutter mode
+    is lightly damped on part of the box and D-G scalings are constant on each frequency
+    interval, so the cover needs many short intervals (measured, Goland reduced model, tip store
+    0-20 kg and +-10 % stiffness, target 0.2 % below the flutter Mach: 119 solves, 124 intervals,
+    one box; a quarter box at the critical corner needs 80-90 at 90 %): a budget of 60 solves per
+    cover fails however the box is split. The D-G bound itself is tight there (at the flutter
+    frequency the largest certified flight interval is 0.9995 of the true one on the whole box).
+    Splitting pays where the D-G bound over the whole box is conservative (typical section,
+    +-10 % on each of two stiffnesses, 0.5 % below flutter: the whole box fails, its two halves
+    along the torsion stiffness certify).
+
+    Parameters
+    ----------
+    flt : FlutterLFT
+        Flight block plus at least one structural block.
+    start, target : float
+        Flight-parameter values (physical units), ``start < target`` inside the LFT's range; the
+        model must be stable at ``start`` for every admissible set.
+    max_boxes : int
+        Budget of boxes examined.
+    max_solves : int
+        D-G solve budget of each frequency cover.
+    max_pieces, max_rounds : int
+        Chain pieces per box and covers tried per piece (:func:`mulft.skewed.certified_skewed_margin`).
+    max_time : float, optional
+        Seconds for the whole branch and bound (checked between boxes and inside each certificate).
+    n_grid : int
+        Seed frequency grid of each cover (:func:`mulft.sweep.default_frequency_grid`).
+    critical_omega : float, optional
+        Flutter frequency (rad/s) of the worst case, examined first.
+
+    Returns
+    -------
+    StableBoxCertificate
+    """
+    from mulft.skewed import DGFeasibility, certified_skewed_margin
+
+    t0 = time.perf_counter()
+    if flt.flight is None or flt.flight not in flt.parameters:
+        raise ValueError("the LFT has no flight parameter")
+    names = [n for n in flt.parameters if n != flt.flight]
+    if not names:
+        raise ValueError("the LFT has no structural parameters")
+    p = flt.parameters[flt.flight]
+    start, target = float(start), float(target)
+    if not (np.isfinite(start) and np.isfinite(target) and start < target):
+        raise ValueError(f"need finite start < target, got {start!r}, {target!r}")
+    a0 = (start - p.center) / p.radius
+    s_t = (target - start) / p.radius
+    if a0 < -1 - 1e-9 or a0 + s_t > 1 + 1e-9:
+        raise ValueError(f"[{start}, {target}] leaves the LFT's {flt.flight} range [{p.lower}, {p.upper}]")
+    s = flt.system
+    st = s.structure
+    base = (s.a, s.b_w, s.c_z, s.d_zw, st)
+    prob = DGFeasibility(st)
+    todo = [tuple((-1.0, 1.0) for _ in names)]
+    leaves, failed, certs, n_boxes, msg, bound = [], [], [], 0, "", None
+    deadline = None if max_time is None else t0 + float(max_time)
+    while todo:
+        if n_boxes >= max_boxes:
+            msg = f"branch and bound stopped after {max_boxes} boxes ({len(todo)} left)"
+            break
+        if deadline is not None and time.perf_counter() > deadline:
+            msg = f"time budget exhausted after {n_boxes} boxes ({len(todo)} left)"
+            break
+        box = todo.pop(0)
+        n_boxes += 1
+        t1 = time.perf_counter()
+        n1 = prob.n_solves
+        row = {"box": [list(b) for b in box]}
+        try:
+            plant = _box_plant(base, names, box)
+        except ValueError:
+            msg = "ill-posed loop at a box centre"
+            break
+        left = None if deadline is None else max(deadline - time.perf_counter(), 1.0)
+        res = certified_skewed_margin(plant, [flt.flight], mode="one-sided", anchor=a0, s_max=s_t,
+                                      max_pieces=max_pieces, max_rounds=max_rounds,
+                                      max_solves=max_solves, problem=prob,
+                                      n_grid=n_grid, critical_omega=critical_omega, target=s_t * (1 - 1e-5),
+                                      max_time=left)
+        row.update(n_sdp=int(prob.n_solves - n1), time_s=time.perf_counter() - t1)
+        ok = res.certified and res.lower >= s_t * (1 - 1e-5) and res.axis is not None
+        if ok and not guarded_cover(res.axis.intervals):
+            ok, res.message = False, "cover fails the guard band"
+        if ok:
+            row["n_intervals"] = len(res.axis.intervals)
+            leaves.append(row)
+            certs.append(res)
+            end = p.center + p.radius * (a0 + res.lower)
+            bound = end if bound is None else min(bound, end)
+            continue
+        row["message"] = res.message or "not certified up to the target"
+        failed.append(row)
+        todo = _split_box(plant, st, names, box) + todo  # depth first: finish one region at a time
+    certified = not todo and not msg
+    if not certified:
+        bound = None
+        msg = msg or "not certified"
+    else:
+        msg = (f"no admissible set flutters for {flt.flight} in [{start:.8g}, {bound:.8g}] "
+               f"({len(leaves)} box(es))")
+    return StableBoxCertificate(bool(certified), start, target, bound, leaves, failed, n_boxes,
+                                int(prob.n_solves), time.perf_counter() - t0, msg, certs)
+
+
+def _stable_from_boxes(flt, start, value, opts):
+    """``certify_stable_from`` with ``method="boxes"``: targets ``value (1 - g)``, first success."""
+    gaps = tuple(float(g) for g in opts.pop("target_gaps", (0.002, 0.005, 0.008)))
+    kw = {k: opts.pop(k) for k in ("max_boxes", "max_solves", "max_time", "n_grid", "critical_omega",
+                                   "max_pieces", "max_rounds") if k in opts}
+    if opts:
+        raise ValueError(f"unknown options for method='boxes': {sorted(opts)}")
+    if not gaps or not all(0 < g < 1 for g in gaps):
+        raise ValueError(f"target_gaps must be values in (0, 1), got {gaps}")
+    log, bound = [], None
+    for g in gaps:
+        target = value * (1 - g) if value > 0 else value - g * abs(value)
+        if target <= start:
+            continue
+        box = certify_stable_box(flt, start, target, **kw)
+        if box.certified:  # the certified leaves only (each a complete certificate)
+            leaves = []
+            for row, res in zip(box.leaves, box.certificates):
+                res.message = f"box {row['box']}: {res.message}".rstrip(": ")
+                leaves.append(([start, target], res))
+            return leaves, box.bound
+        log.append(([start, target], _failed_certificate(box)))
+    return log[-1:], bound
+
+
+def _failed_certificate(box):
+    from mulft.skewed import SkewedCertificate
+
+    return SkewedCertificate(0.0, (0.0, 0.0), False, 0.0, n_sdp=box.n_sdp,
+                             timings={"total": box.time_s}, message=f"branch and bound: {box.message}")
 
 
 _LAM_MARGIN = 1e-6  # required lambda_max(Phi, D) < -margin of every certificate used in a cover

@@ -241,6 +241,21 @@ def _gap_probe(gap, intervals, omega_scale):
     return 0.5 * (g0 + g1)
 
 
+def _guarded(intervals, guard=1e-7):
+    """The intervals shrunk by a relative guard band (``lo (1 + guard)``, ``hi (1 - guard)``; an
+    interval whose centre frequency falls outside is dropped; ``lo = 0`` stays closed). A cover
+    is only accepted when these still cover the axis: two intervals that merely touch (ends equal
+    to round-off, e.g. a certificate whose ``lambda_max(Phi)`` touches 0 at one frequency) leave
+    a point that no certificate covers strictly, and the cover goes on to probe it."""
+    out = []
+    for iv in intervals:
+        lo = iv.lo * (1 + guard) if iv.lo > 0 else 0.0
+        hi = iv.hi * (1 - guard) if np.isfinite(iv.hi) else np.inf
+        if (lo < iv.omega0 or lo == 0.0) and iv.omega0 < hi:
+            out.append(CertifiedInterval(lo, hi, iv.level, iv.omega0))
+    return out
+
+
 def _first_gap(intervals):
     """First uncovered point/range of [0, inf]: (g0, g1) or None when covered."""
     cur, cur_closed = 0.0, True  # need to cover `cur` itself when cur_closed

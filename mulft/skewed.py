@@ -50,7 +50,7 @@ import numpy as np
 
 from .crossing import _json_float, plant_blocks
 from .dg_feasibility import DGFeasibility, _balance
-from .intervals import AxisCertificate, _first_gap, _gap_probe, certify_interval
+from .intervals import AxisCertificate, _first_gap, _gap_probe, _guarded, certify_interval
 from .sweep import default_frequency_grid, plant_freqresp
 
 __all__ = ["DGFeasibility", "SkewedCertificate", "certified_skewed_margin", "recenter_plant",
@@ -161,7 +161,8 @@ def _cover(pl, st, prob, grid, max_solves, known=None):
         if iv is not None:
             intervals.append(iv)
     while True:
-        gap = _first_gap(intervals)
+        # gaps of the guard-banded intervals: touching ends (equal to round-off) are probed afresh
+        gap = _first_gap(_guarded(intervals))
         if gap is None:
             return AxisCertificate(1.0, True, intervals, [], spent(), "hamiltonian-skewed"), np.nan
         if spent() >= max_solves or probes >= 4 * max_solves + len(grid):

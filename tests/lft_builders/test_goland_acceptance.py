@@ -187,24 +187,23 @@ def test_goland_unstable_everywhere_refuses_a_false_claim(robust2):
         assert not r["certified"], r
 
 
-_LOWEST_CERT_XFAIL = pytest.mark.xfail(
-    strict=False,
-    reason="mulft.skewed.certified_skewed_margin cannot cover the frequency axis on the Goland "
-           "store + stiffness box (measured: reduced model, 362 D-G solves, 220-340 s, also with a "
-           "segment aiming 5 % / 20 % short of the flutter Mach); the highest side is certified")
-
-
 @pytest.mark.slow
-@_LOWEST_CERT_XFAIL
 def test_goland_robust_lowest_certified(robust2):
-    """Certified lower bound <= every grid value <= search upper bound, gap < 1 %."""
+    """Certified lower bound <= every grid value <= search upper bound, gap < 1 %.
+
+    Fixed target 0.2 % below the searched value, branch and bound on the structural box
+    (``method="boxes"``, :func:`lft_builders.robust_certificates.certify_stable_box`). Measured:
+    one box, 119 D-G solves, 124 frequency intervals, ~45-60 s; bound 0.332823 vs 0.333490
+    (gap 0.2 %). Before: a 60-solve cover budget and touching interval ends rejected by the guard
+    band made the certificate fail (362 solves, 220-340 s)."""
     flt, bf = robust2
-    r = robust_flutter_margin(flt, start=0.3, max_evals=5, mu_options={"segments": 3, "reach": 0.95})
+    r = robust_flutter_margin(flt, start=0.3, max_evals=5, mu_options={"method": "boxes"})
     assert r.certified, r.message
     assert r.worst_case == {"stiffness": -10.0, "store": 0.0}
     assert r.lower_bound <= bf.lowest * (1 + 1e-9)
     assert bf.lowest <= r.upper_bound * (1 + 1e-6)
     assert r.gap < 0.01
+    assert r.lower_bound > 0.3  # more than the start value
     # independent check of the certified claim: the direct model is stable on a grid of the box
     # at the certified Mach
     for s, m in itertools.product(np.linspace(-10, 10, 5), np.linspace(0, 20, 5)):
@@ -241,9 +240,10 @@ def test_goland_full_model_lowest_search(robust4):
 
 
 @pytest.mark.slow
-@_LOWEST_CERT_XFAIL
 def test_goland_full_model_lowest_certified(robust4):
+    """Measured: targets 0.2 % and 0.5 % below the flutter Mach fail (8 boxes each), 0.8 % certifies
+    on the whole box (220 D-G solves, 239 intervals, 50-80 s; test ~190 s): [0.32756, 0.33020]."""
     flt, bf = robust4
-    lo = robust_flutter_margin(flt, start=0.3, max_evals=5)
+    lo = robust_flutter_margin(flt, start=0.3, max_evals=5, mu_options={"method": "boxes"})
     assert lo.certified and lo.gap < 0.01, lo.message
     assert lo.lower_bound <= bf.lowest <= lo.upper_bound * (1 + 1e-6)
