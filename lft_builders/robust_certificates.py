@@ -325,7 +325,6 @@ def _failed_certificate(box):
                              timings={"total": box.time_s}, message=f"branch and bound: {box.message}")
 
 
-_LAM_MARGIN = 1e-6  # required lambda_max(Phi, D) < -margin of every certificate used in a cover
 _GUARD = 1e-7  # relative guard band on every certified frequency interval (heuristic, see guarded_cover)
 
 
@@ -346,20 +345,9 @@ def guarded_cover(intervals, guard: float = _GUARD) -> bool:
     certificate seen (3.6e-6, typical-section robust margin with gap 4e-7). A rigorous fix
     belongs in :mod:`mulft.intervals` (verified Hamiltonian eigenvalue enclosures).
     """
-    ivs = []
-    for iv in intervals:
-        lo = iv.lo * (1 + guard) if iv.lo > 0 else 0.0
-        hi = iv.hi * (1 - guard) if np.isfinite(iv.hi) else np.inf
-        if (lo < iv.omega0 or lo == 0.0) and iv.omega0 < hi:
-            ivs.append((lo, hi))
-    cur = max((hi for lo, hi in ivs if lo == 0.0), default=None)  # w = 0 is covered by lo == 0
-    if cur is None:
-        return False
-    while np.isfinite(cur):  # `cur` is an open end: the next interval must contain it strictly
-        cur = max((hi for lo, hi in ivs if lo < cur < hi), default=None)
-        if cur is None:
-            return False
-    return True
+    from mulft.intervals import _first_gap, _guarded
+
+    return _first_gap(_guarded(intervals, guard)) is None
 
 
 @dataclass
@@ -396,10 +384,8 @@ def _no_axis_crossing(plant, st, prob, max_solves, level):
     cleanly there.
     """
     from mulft.intervals import certify_interval
-    from mulft.skewed import DGFeasibility
     from mulft.sweep import plant_freqresp
 
-    n_extra = [0]
     wn = np.abs(np.linalg.eigvals(plant[0]))
     scale = float(np.median(wn)) if wn.size and np.any(wn > 0) else 1.0
     # march along the axis: certify at the first uncovered frequency itself (0, then the end of
@@ -410,26 +396,22 @@ def _no_axis_crossing(plant, st, prob, max_solves, level):
         try:
             m = plant_freqresp(*plant[:4], np.array([cur]))[0]
         except ValueError:
-            return False, prob.n_solves + n_extra[0]
-        ok, d, g, lam = prob.solve(m / level)  # mu(m / level) < 1
-        # strictly negative with a margin: a certificate that is only round-off negative at
-        # `cur` (e.g. the previous interval's own Hamiltonian crossing, re-used by the solver)
-        # would let certify_interval extend over the next crossing (observed before this check)
-        if ok and not lam < -_LAM_MARGIN:  # solve afresh, without the solver's re-use list
-            fresh = DGFeasibility(st)
-            ok, d, g, lam = fresh.solve(m / level)
-            n_extra[0] += fresh.n_solves
-        if not ok or not lam < -_LAM_MARGIN:
-            return False, prob.n_solves + n_extra[0]
+            return False, prob.n_solves
+        # mu(m / level) < 1; DGFeasibility accepts only lambda_max < -margin (1e-6), also for
+        # re-used certificates: one only round-off negative at `cur` (e.g. the previous
+        # interval's own Hamiltonian crossing) would let certify_interval step over a crossing
+        ok, d, g, _ = prob.solve(m / level)
+        if not ok:
+            return False, prob.n_solves
         # m^H D m + j (level G m - m^H level G) - level^2 D < 0: a certificate at `level`
         iv = certify_interval(plant[:4], m, cur, _DGResult(0.0, d, level * g, d), level, st, scale)
         if iv is None or not (iv.lo < cur < iv.hi or (cur == 0.0 and iv.lo == 0.0 < iv.hi)):
-            return False, prob.n_solves + n_extra[0]
+            return False, prob.n_solves
         intervals.append(iv)
         if np.isinf(iv.hi):
-            return guarded_cover(intervals), prob.n_solves + n_extra[0]
+            return guarded_cover(intervals), prob.n_solves
         cur = iv.hi
-    return False, prob.n_solves + n_extra[0]
+    return False, prob.n_solves
 
 
 def certify_unstable_everywhere(flt, value: float, *, max_boxes: int = 16, max_solves: int = 60,
