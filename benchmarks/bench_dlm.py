@@ -21,7 +21,7 @@ import scipy.linalg as sla
 
 from lft_builders.aero.dlm import dlm_gaf_table, dlm_pressures, wing_aerogrid
 from lft_builders.aero.theodorsen import strip_theory_gaf
-from lft_builders.structures import WingPlanform, goland_wing
+from lft_builders.structure import WingPlanform, goland_wing
 
 
 def time_per_k(n_chord, n_span, image=None, repeat=3):

@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 
 from lft_builders.aero.nastran import read_nastran_gaf
-from lft_builders.flutter import p_method, pk_method
+from lft_builders.flutter.solvers import p_method, pk_method
 from lft_builders.modal import ModalModel
-from lft_builders.rfa import fit_roger
+from lft_builders.aero.rfa import fit_roger
 
 DATA = Path(__file__).resolve().parents[1] / "tests" / "data" / "bah_plane"
 OMEGA = [0.0, 0.0, 15.419, 23.587, 54.680, 56.562, 91.148, 139.23, 259.05, 355.36]

@@ -7,8 +7,8 @@ One run prints, each with the p-method on the *same* model in the same run:
 1. build + exact reduction of the Mach LFT of the 4-mode, 4-lag model (24 states, one repeated
    real Mach block) -- against one p-method eigenvalue solve per Mach (51 Mach numbers);
 2. the exact, grid-free nominal match-point margin -- against the p-method
-   (:func:`lft_builders.flutter.p_method` on 51 Mach numbers with refinement, and
-   :func:`lft_builders.margins.p_method_scan`);
+   (:func:`lft_builders.flutter.solvers.p_method` on 51 Mach numbers with refinement, and
+   :func:`lft_builders.robust.nominal.p_method_scan`);
 3. one certified robust match-point margin with a tip store mass (0-20 kg) and +-10 % stiffness
    on the full model: worst-case search of the lowest flutter Mach (verified, p-method confirmed),
    the highest flutter Mach with its certified upper bound (D-G "every set unstable" certificate),
@@ -24,14 +24,14 @@ import time
 
 import numpy as np
 
-from lft_builders import lfts
+from lft_builders.robust import lfts
 from lft_builders.aero.table import GAFTable
 from lft_builders.aero.theodorsen import strip_theory_gaf
-from lft_builders.flutter import p_method
-from lft_builders.margins import nominal_margin, p_method_scan
-from lft_builders.match_point import brute_force_margins, robust_flutter_margin
-from lft_builders.rfa import RFA, fit_roger
-from lft_builders.structures import goland_wing
+from lft_builders.flutter.solvers import p_method
+from lft_builders.robust.nominal import nominal_margin, p_method_scan
+from lft_builders.robust.margin import brute_force_margins, robust_flutter_margin
+from lft_builders.aero.rfa import RFA, fit_roger
+from lft_builders.structure import goland_wing
 
 MU_OPTIONS = {"segments": 3, "reach": 0.95}  # chained lower-bound certificate (lowest side)
 

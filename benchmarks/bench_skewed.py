@@ -8,8 +8,8 @@ Run::
 Builds the robust-row LFT of ``examples/heavy_store.toml`` (per-tank fuel 2000 lb, fuel +-200 lb,
 structural damping g in [damping-lower, 0.03], stiffness +-10 %, sea level, Mach LFT over
 Mach 0.4-0.9: one 32x repeated Mach block plus three 4x repeated structural blocks, 20 states),
-runs the worst-case search of :func:`lft_builders.match_point.robust_flutter_margin` without
-certification, and times :func:`mulft.skewed.certified_skewed_margin` one-sided from the start
+runs the worst-case search of :func:`lft_builders.robust.margin.robust_flutter_margin` without
+certification, and times :func:`mulft.real.skewed.certified_skewed_margin` one-sided from the start
 Mach to the searched value (``--single``: one piece only, the previous behaviour) with BLAS
 pinned to one thread. ``--profile`` prints the top of a cProfile of the certificate.
 
@@ -34,12 +34,12 @@ import numpy as np
 
 def build(fuel_lb: float, damping_lower: float):
     """``(flt, start, search_result)`` of one robust row."""
-    from lft_builders.lfts import damping_parameter, mach_lft
-    from lft_builders.match_point import robust_flutter_margin
+    from lft_builders.robust.lfts import damping_parameter, mach_lft
+    from lft_builders.robust.margin import robust_flutter_margin
     from lft_builders.modal import ModalModel
-    from lft_builders.studies import StudyContext
-    from lft_builders.study_file import load_study
-    from lft_builders.study_parts import _structural
+    from lft_builders.study.runner import StudyContext
+    from lft_builders.study.spec import load_study
+    from lft_builders.study.parts import _structural
 
     spec = load_study("examples/heavy_store.toml")
     ctx = StudyContext(spec)
@@ -66,7 +66,7 @@ def build(fuel_lb: float, damping_lower: float):
 
 def least_damped(sys, mach_delta):
     """Largest real part (1/s) and its frequency over the corners of the structural box."""
-    from mulft.crossing import plant_blocks
+    from mulft.real.crossing import plant_blocks
 
     a, b, c, d, st = plant_blocks(sys)
     others = [n for n in st.names if n != "mach"]
@@ -91,8 +91,8 @@ def main(argv=None):
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
 
-    from lft_builders.studies import blas_thread_limit
-    from mulft.skewed import certified_skewed_margin
+    from lft_builders.study.runner import blas_thread_limit
+    from mulft.real.skewed import certified_skewed_margin
 
     with blas_thread_limit(1):
         t0 = time.perf_counter()

@@ -5,9 +5,9 @@ sources, rational function approximation, state-space aeroelastic models, classi
 solvers (p, p-k, k), and the builders that turn all of it into LFTs for ``mulft``.
 """
 
-from . import aero, atmosphere  # noqa: F401
-from .modal import *  # noqa: F403
-from .structures import *  # noqa: F403
-from .rfa import *  # noqa: F403
-from .aeroelastic import *  # noqa: F403
-from .flutter import *  # noqa: F403
+from lft_builders import aero, atmosphere  # noqa: F401
+from lft_builders.modal import *  # noqa: F403
+from lft_builders.structure import *  # noqa: F403
+from lft_builders.aero.rfa import *  # noqa: F403
+from lft_builders.flutter.aeroelastic import *  # noqa: F403
+from lft_builders.flutter.solvers import *  # noqa: F403

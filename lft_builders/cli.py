@@ -65,7 +65,7 @@ def _fmt(v, f="{:.4g}"):
 
 
 def _cmd_cases(args) -> int:
-    from .registry import embedded_cases
+    from lft_builders.cases.registry import embedded_cases
 
     cases = embedded_cases()
     lines = ["embedded cases:"] + [
@@ -78,7 +78,7 @@ def _cmd_cases(args) -> int:
 
 
 def _load(args):
-    from .registry import load_case
+    from lft_builders.cases.registry import load_case
 
     opts = {}
     if getattr(args, "fuel", None) is not None:
@@ -90,7 +90,7 @@ def _load(args):
 
 def _condition(args, case):
     """(rho, altitude or None) of a command."""
-    from . import atmosphere
+    from lft_builders import atmosphere
 
     if args.altitude is not None:
         return float(atmosphere.density_kgm3(args.altitude)), float(args.altitude)
@@ -115,7 +115,7 @@ def _check_mach(case, mach):
 
 
 def _cmd_flutter(args) -> int:
-    from .flutter import k_method, p_method, pk_method
+    from lft_builders.flutter.solvers import k_method, p_method, pk_method
 
     case = _load(args)
     rho, alt = _condition(args, case)
@@ -228,11 +228,11 @@ def parse_uncertain(text: str | None) -> dict:
 
 
 def _cmd_margin(args) -> int:
-    from .lfts import dynamic_pressure_lft
-    from .margins import nominal_margin
-    from .match_point import robust_flutter_margin
-    from .studies import StudyContext, _structural
-    from .study_file import RobustSpec, StudySpec
+    from lft_builders.robust.lfts import dynamic_pressure_lft
+    from lft_builders.robust.nominal import nominal_margin
+    from lft_builders.robust.margin import robust_flutter_margin
+    from lft_builders.study.runner import StudyContext, _structural
+    from lft_builders.study.spec import RobustSpec, StudySpec
 
     case = _load(args)
     unc = parse_uncertain(args.uncertain)
@@ -264,7 +264,7 @@ def _cmd_margin(args) -> int:
         start = ctx.mach_range(case)[0]
         unit = ""
     else:
-        from .flutter import p_method
+        from lft_builders.flutter.solvers import p_method
 
         ma = mach if mach is not None else (case.mach if case.mach is not None else float(case.table.mach[0]))
         rfa = case.rfa().at_mach(ma) if case.rfa().coefficients.shape[0] > 1 else case.rfa()
@@ -334,9 +334,9 @@ def _cmd_margin(args) -> int:
 
 
 def _cmd_study(args) -> int:
-    from .report import write_report
-    from .studies import run_study
-    from .study_file import load_study
+    from lft_builders.study.report import write_report
+    from lft_builders.study.runner import run_study
+    from lft_builders.study.spec import load_study
 
     spec = load_study(args.file)  # validated before any computation
     res = run_study(spec, progress=_progress_enabled(args))
@@ -358,7 +358,7 @@ def _cmd_study(args) -> int:
 
 
 def _cmd_demo(args) -> int:
-    from .demo import run_demo
+    from lft_builders.study.demo import run_demo
 
     payload, text = run_demo()
     _emit(payload, text, args.json)

@@ -22,9 +22,9 @@ import os
 
 import numpy as np
 
-from .aero.table import GAFTable
-from .modal import ModalModel
-from .rfa import RFA
+from lft_builders.aero.table import GAFTable
+from lft_builders.modal import ModalModel
+from lft_builders.aero.rfa import RFA
 
 __all__ = ["save", "load"]
 

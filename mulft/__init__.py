@@ -5,16 +5,16 @@ parameters, uncertain state-space models, certified mu bounds, frequency sweeps 
 stability margins. It knows nothing about aircraft (see ``lft_builders`` for that).
 """
 
-from ._version import __version__  # noqa: F401
-from .blocks import *  # noqa: F403
-from .lft import *  # noqa: F403
-from .parameters import *  # noqa: F403
-from .reduction import *  # noqa: F403
-from .statespace import *  # noqa: F403
-from .mu import *  # noqa: F403
-from .sweep import *  # noqa: F403
-from .stability import *  # noqa: F403
-from .crossing import *  # noqa: F403
-from .intervals import *  # noqa: F403
-from .skewed import *  # noqa: F403
-from .dg_feasibility import *  # noqa: F403
+from mulft._version import __version__  # noqa: F401
+from mulft.blocks import *  # noqa: F403
+from mulft.lft import *  # noqa: F403
+from mulft.parameters import *  # noqa: F403
+from mulft.reduction import *  # noqa: F403
+from mulft.statespace import *  # noqa: F403
+from mulft.mu import *  # noqa: F403
+from mulft.sweep import *  # noqa: F403
+from mulft.stability import *  # noqa: F403
+from mulft.real.crossing import *  # noqa: F403
+from mulft.real.intervals import *  # noqa: F403
+from mulft.real.skewed import *  # noqa: F403
+from mulft.real.dg_feasibility import *  # noqa: F403

@@ -28,8 +28,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .blocks import BlockStructure
-from .lft import LFT, IllPosedLFTError, _check_invertible, _solve_loop, as_lft
+from mulft.blocks import BlockStructure
+from mulft.lft import LFT, IllPosedLFTError, _check_invertible, _solve_loop, as_lft
 
 __all__ = [
     "star",

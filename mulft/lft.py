@@ -48,7 +48,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .blocks import BlockStructure
+from mulft.blocks import BlockStructure
 
 __all__ = [
     "LFT",
@@ -288,7 +288,7 @@ class LFT:
     # --- evaluation -----------------------------------------------------------------------
     def _normalised_values(self, values: Mapping, allow_outside: bool, default,
                            partial: bool = False) -> dict:
-        from .parameters import Parameter
+        from mulft.parameters import Parameter
 
         if not isinstance(values, Mapping):
             raise TypeError(f"values must be a dict name -> value, got {type(values).__name__}")
@@ -544,7 +544,7 @@ class LFT:
     # --- structure operations ---------------------------------------------------------------
     def minimal(self, tol: float | None = None, **kwargs) -> LFT:
         """Reduced LFT with the same function (see :func:`mulft.reduce`)."""
-        from .reduction import reduce
+        from mulft.reduction import reduce
 
         return reduce(self, tol=tol, **kwargs)
 
@@ -576,7 +576,7 @@ class LFT:
         o = _coerce(other)
         if o is None:
             return NotImplemented
-        from .interconnect import _add
+        from mulft.interconnect import _add
 
         return _add(self, o)
 
@@ -596,7 +596,7 @@ class LFT:
         o = _coerce(other)
         if o is None:
             return NotImplemented
-        from .interconnect import _matmul
+        from mulft.interconnect import _matmul
 
         return _matmul(self, o)
 
@@ -608,7 +608,7 @@ class LFT:
         o = _coerce(other)
         if o is None:
             return NotImplemented
-        from .interconnect import _mul
+        from mulft.interconnect import _mul
 
         return _mul(self, o)
 
@@ -622,7 +622,7 @@ class LFT:
             return NotImplemented
         if o.shape != (1, 1):
             raise TypeError(f"division by a non-scalar of shape {o.shape}; use inv() and '@'")
-        from .interconnect import inv
+        from mulft.interconnect import inv
 
         return self * inv(o)
 
@@ -631,13 +631,13 @@ class LFT:
         return NotImplemented if o is None else o.__truediv__(self)
 
     def __pow__(self, n):
-        from .interconnect import _power
+        from mulft.interconnect import _power
 
         return _power(self, n)
 
     def inv(self) -> LFT:
         """Inverse function (see :func:`inv`)."""
-        from .interconnect import inv
+        from mulft.interconnect import inv
 
         return inv(self)
 
@@ -645,4 +645,4 @@ class LFT:
 # The interconnection functions live in mulft.interconnect (which imports LFT from here); they are
 # re-exported so that ``from mulft.lft import hstack`` and ``mulft.hstack`` keep working. This import
 # must stay at the bottom: mulft.interconnect needs the names defined above.
-from .interconnect import block_diag, feedback, hstack, inv, star, vstack  # noqa: E402
+from mulft.interconnect import block_diag, feedback, hstack, inv, star, vstack  # noqa: E402

@@ -5,19 +5,19 @@ Delta). :func:`mu` returns a :class:`MuResult` with
 
 * ``upper``: certified by scalings ``D`` (``D_r``, ``D_c``) and ``G``: the inequality
   ``M^H D_c M + j (G M - M^H G^H) - upper^2 D_r <= 0`` is re-checked in float64 (Cholesky) after
-  a relative inflation of ``upper^2`` by 1e-9 (see :mod:`mulft.certificates`); the solver's own
+  a relative inflation of ``upper^2`` by 1e-9 (see :mod:`mulft.bounds.certificates`); the solver's own
   number is never reported;
 * ``lower``: certified by a structured ``delta`` with ``||delta|| = 1/lower`` and
   ``I - M delta`` singular to rounding.
 
-Upper-bound stages (:mod:`mulft.upper_bound`): closed forms, Osborne balancing, the D-G descent
+Upper-bound stages (:mod:`mulft.bounds.upper`): closed forms, Osborne balancing, the D-G descent
 (only where the LMI is large or skipped), the D-G LMI as a generalised eigenvalue problem solved
-by Dinkelbach iteration (:mod:`mulft.lmi_ipm`, Clarabel fallback in :mod:`mulft.lmi`); on large
+by Dinkelbach iteration (:mod:`mulft.bounds.lmi_ipm`, Clarabel fallback in :mod:`mulft.bounds.lmi`); on large
 LMIs the iteration stops once a step gains less than ``tol``. Lower-bound stages: closed forms,
 mixed power iteration with warm starts, restarts and a start from the upper bound's worst
-direction (:mod:`mulft.lower_bound`), gain-based search over the scalar blocks
-(:mod:`mulft.gain_lower_bound`), then a local eigenvalue ascent over the real parameters and the
-complex phases from the best candidates and random directions (:mod:`mulft.lower_local`);
+direction (:mod:`mulft.bounds.lower`), gain-based search over the scalar blocks
+(:mod:`mulft.bounds.lower_gain`), then a local eigenvalue ascent over the real parameters and the
+complex phases from the best candidates and random directions (:mod:`mulft.bounds.lower_local`);
 coordinate search as a fallback. Refinement stops when ``upper <= (1 + tol) lower``
 (``converged=True``) or when no stage improves / time runs out (``converged=False``);
 ``MuResult.info`` names the stages that produced each bound.
@@ -34,13 +34,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .blocks import BlockStructure
-from .certificates import check_matrix, verify_lower, verify_upper
-from .gain_lower_bound import gain_lower_bound
-from .lower_bound import exact_lower, power_iteration, real_coordinate_search
-from .lower_local import local_lower_polish
-from .scalings import blas_threads as _blas_threads
-from .upper_bound import upper_bound_stages
+from mulft.blocks import BlockStructure
+from mulft.bounds.certificates import check_matrix, verify_lower, verify_upper
+from mulft.bounds.lower_gain import gain_lower_bound
+from mulft.bounds.lower import exact_lower, power_iteration, real_coordinate_search
+from mulft.bounds.lower_local import local_lower_polish
+from mulft.bounds.scalings import blas_threads as _blas_threads
+from mulft.bounds.upper import upper_bound_stages
 
 __all__ = ["mu", "MuResult", "mu_upper_bound", "mu_lower_bound", "verify_upper", "verify_lower"]
 
@@ -313,7 +313,7 @@ def mu(
         Random restarts of the power iteration when the gap is open.
     solver : {"ipm", "clarabel"}
         SDP solver inside the Dinkelbach iteration: the structured barrier method of
-        :mod:`mulft.lmi_ipm` (default, falls back to Clarabel on failure) or Clarabel.
+        :mod:`mulft.bounds.lmi_ipm` (default, falls back to Clarabel on failure) or Clarabel.
     threads : int or None
         BLAS threads while ``mu`` runs (through ``threadpoolctl`` when it is installed; restored
         afterwards). Default 1: the stages are many small factorisations, which multi-threaded

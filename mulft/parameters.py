@@ -29,8 +29,8 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from .blocks import BlockStructure, RealScalar
-from .lft import LFT, RANGE_TOL, as_lft, inv
+from mulft.blocks import BlockStructure, RealScalar
+from mulft.lft import LFT, RANGE_TOL, as_lft, inv
 
 __all__ = ["Parameter", "polynomial_lft"]
 

@@ -34,8 +34,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .blocks import BlockStructure
-from .lft import LFT
+from mulft.blocks import BlockStructure
+from mulft.lft import LFT
 
 __all__ = ["reduce", "reduction_report", "ReductionReport"]
 

@@ -8,13 +8,13 @@ certified bounds ``lower <= margin <= upper``:
 * ``upper`` comes from an explicit destabilising perturbation (returned, named, and *verified* by
   an eigenvalue solve of the closed loop: a pole on or across the imaginary axis);
 * ``lower`` comes from scalings that certify whole frequency intervals covering ``[0, inf]``
-  (:mod:`mulft.intervals`, Hamiltonian test), not grid points only.
+  (:mod:`mulft.real.intervals`, Hamiltonian test), not grid points only.
 
 Purely real structures (flutter) never rely on a frequency grid: one repeated real block is
-solved exactly (:func:`mulft.crossing.real_crossings`, Kronecker pencil, ``lower == upper``);
+solved exactly (:func:`mulft.real.crossing.real_crossings`, Kronecker pencil, ``lower == upper``);
 several real blocks use the free-frequency ray search with exact crossings along each ray
-(:func:`mulft.crossing.real_ray_search`, ``upper``) and the certified skewed margin with every
-block scaled, searched just below the ray-search size (:func:`mulft.skewed.certified_skewed_margin`,
+(:func:`mulft.real.crossing.real_ray_search`, ``upper``) and the certified skewed margin with every
+block scaled, searched just below the ray-search size (:func:`mulft.real.skewed.certified_skewed_margin`,
 D-G scalings, ``lower``). Complex and mixed structures (and the real case when the skewed
 certificate fails, flagged ``+fallback``) use a mu-sweep with interval certification. A
 nominally unstable model gets margin 0 with ``nominally_stable=False``.
@@ -41,7 +41,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .crossing import (
+from mulft.real.crossing import (
     _json_float,
     closed_loop_a,
     plant_blocks,
@@ -49,10 +49,10 @@ from .crossing import (
     real_ray_search,
     scale_blocks,
 )
-from .intervals import certify_axis
-from .margin_bisection import bisection_lower
-from .skewed import certified_skewed_margin, scaled_names
-from .sweep import _mu_func, default_frequency_grid, mu_sweep, plant_freqresp
+from mulft.real.intervals import certify_axis
+from mulft.real.bisection import bisection_lower
+from mulft.real.skewed import certified_skewed_margin, scaled_names
+from mulft.sweep import _mu_func, default_frequency_grid, mu_sweep, plant_freqresp
 
 __all__ = ["StabilityMargin", "robust_stability", "worst_case_margin", "verify_destabilizing"]
 
@@ -226,7 +226,7 @@ def _unstable_margin(a, st, t0):
 
 
 def _skewed_lower(plant, scaled, s_max, crit, *, omega, rtol, max_solves):
-    """Certified skewed lower bound (:func:`mulft.skewed.certified_skewed_margin`) or ``None``
+    """Certified skewed lower bound (:func:`mulft.real.skewed.certified_skewed_margin`) or ``None``
     when the structure does not allow it (non-square, scaled block not a real scalar)."""
     st = plant[4]
     if not st.is_square or np.iscomplexobj(plant[0]):
@@ -249,8 +249,8 @@ def robust_stability(sys, *, omega=None, tol=1e-3, scaled=None, certify=True, ex
     """Robust stability margin of an uncertain state-space model (like MATLAB ``robstab``).
 
     Purely real structures with several blocks use the free-frequency ray search
-    (:func:`mulft.crossing.real_ray_search`, verified upper bound) and the certified skewed
-    margin with every block scaled (:func:`mulft.skewed.certified_skewed_margin`, D-G scalings
+    (:func:`mulft.real.crossing.real_ray_search`, verified upper bound) and the certified skewed
+    margin with every block scaled (:func:`mulft.real.skewed.certified_skewed_margin`, D-G scalings
     on Hamiltonian intervals covering ``[0, inf]``, searched below the ray-search size); the mu
     sweep is only a fallback when that certificate fails (flagged in ``method`` and
     ``message``). Complex and mixed structures use the mu sweep with interval certification.
@@ -284,7 +284,7 @@ def robust_stability(sys, *, omega=None, tol=1e-3, scaled=None, certify=True, ex
     rng : int
         Seed for the randomised parts (deterministic results).
     ray_options : dict, optional
-        Passed to :func:`mulft.crossing.real_ray_search` (purely real structures).
+        Passed to :func:`mulft.real.crossing.real_ray_search` (purely real structures).
     **mu_options
         Passed to the matrix solver.
 
@@ -447,7 +447,7 @@ def worst_case_margin(sys, scaled, *, omega=None, tol=1e-3, rtol=1e-2, max_bisec
       blocks of size ``upper``): for purely real structures from the free-frequency ray search
       with exact crossings (the fixed blocks are searched over their box, corners first);
       otherwise from mu lower bounds of the scaled model.
-    * ``lower``: the certified skewed margin (:func:`mulft.skewed.certified_skewed_margin`,
+    * ``lower``: the certified skewed margin (:func:`mulft.real.skewed.certified_skewed_margin`,
       symmetric interval ``[-s, s]`` of the scaled blocks, searched below ``upper`` starting at
       the critical frequency; D-G scalings on Hamiltonian intervals covering ``[0, inf]``). When
       that is not applicable (non-square structure, a scaled block that is not a real scalar)
@@ -477,7 +477,7 @@ def worst_case_margin(sys, scaled, *, omega=None, tol=1e-3, rtol=1e-2, max_bisec
     -------
     StabilityMargin
         ``lower``/``upper`` are bounds on ``alpha``; ``scaled`` names the scaled blocks;
-        ``certificate`` is the :class:`mulft.skewed.SkewedCertificate` (skewed path).
+        ``certificate`` is the :class:`mulft.real.skewed.SkewedCertificate` (skewed path).
 
     Examples
     --------

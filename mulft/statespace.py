@@ -33,8 +33,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .blocks import BlockStructure
-from .lft import LFT, as_lft, hstack, vstack
+from mulft.blocks import BlockStructure
+from mulft.lft import LFT, as_lft, hstack, vstack
 
 __all__ = ["UncertainStateSpace"]
 

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .crossing import _json_float, plant_blocks
+from mulft.real.crossing import _json_float, plant_blocks
 
 __all__ = ["MuSweep", "mu_sweep", "default_frequency_grid", "plant_freqresp"]
 

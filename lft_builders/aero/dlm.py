@@ -1,7 +1,7 @@
 """Doublet-lattice (DLM) generalised aerodynamic forces through DLR's ``panelaero``.
 
 ``panelaero`` (the ``mulft[dlm]`` extra, BSD-3) supplies the aerodynamic influence matrices; this
-module supplies the rest: a flat panel grid for a :class:`~lft_builders.structures.WingPlanform`,
+module supplies the rest: a flat panel grid for a :class:`~lft_builders.structure.WingPlanform`,
 the normalwash of beam-wing mode shapes at the control points, the half-span symmetry, and the
 integration of the pressures to generalised forces.
 
@@ -66,7 +66,7 @@ from numbers import Integral
 
 import numpy as np
 
-from .table import GAFTable
+from lft_builders.aero.table import GAFTable
 
 __all__ = [
     "wing_aerogrid",
@@ -248,7 +248,7 @@ def _mode_shape_arrays(mode_shapes: dict):
     if not isinstance(mode_shapes, dict) or not mode_shapes:
         raise ValueError(
             "the modal model has no beam mode shapes: mode_shapes must hold 'y_m', 'plunge_m', "
-            "'twist_rad', 'x_ea_m' (see lft_builders.structures)"
+            "'twist_rad', 'x_ea_m' (see lft_builders.structure)"
         )
     for key in ("y_m", "plunge_m", "twist_rad", "x_ea_m"):
         if key not in mode_shapes:

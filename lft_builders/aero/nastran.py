@@ -32,8 +32,8 @@ import re
 
 import numpy as np
 
-from .op4 import OP4Error, OP4Matrix, read_op4, write_op4
-from .table import GAFTable
+from lft_builders.aero.op4 import OP4Error, OP4Matrix, read_op4, write_op4
+from lft_builders.aero.table import GAFTable
 
 __all__ = [
     "OP4Matrix",
@@ -141,7 +141,7 @@ def read_nastran_modal(op4_path, *, names=None, damping_g=None):
     KeyError
         ``MHH`` or ``KHH`` missing (the message names the file and what it holds).
     """
-    from ..modal import ModalModel
+    from lft_builders.modal import ModalModel
 
     mats = read_op4(op4_path)
     for need in ("MHH", "KHH"):

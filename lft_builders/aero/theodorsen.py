@@ -293,13 +293,13 @@ def strip_theory_gaf(model, k, *, theodorsen: str = "exact", mach: float | None 
 
     Examples
     --------
-    >>> from lft_builders.structures import goland_wing
+    >>> from lft_builders.structure import goland_wing
     >>> mm = goland_wing(n_elements=8).modal_model(n_modes=2)
     >>> t = strip_theory_gaf(mm, [0.0, 0.5], theodorsen="jones", n_strips=20)
     >>> t.Q.shape, round(t.b_ref, 4)
     ((1, 2, 2, 2), 0.9144)
     """
-    from .table import GAFTable
+    from lft_builders.aero.table import GAFTable
 
     shapes = getattr(model, "mode_shapes", None) or {}
     missing = [key for key in ("y_m", "plunge_m", "twist_rad", "x_ea_m", "planform") if key not in shapes]

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from lft_builders.aero.table import GAFTable
-from lft_builders.rfa import fit_roger
-from lft_builders.typical_section import TypicalSection
+from lft_builders.aero.rfa import fit_roger
+from lft_builders.structure.typical_section import TypicalSection
 
 
 @pytest.fixture(scope="module")

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from lft_builders.aero.table import GAFTable
-from lft_builders.aeroelastic import aeroelastic_state_space, equivalent_viscous_damping
+from lft_builders.flutter.aeroelastic import aeroelastic_state_space, equivalent_viscous_damping
 from lft_builders.modal import ModalModel
-from lft_builders.rfa import fit_roger
-from lft_builders.typical_section import TypicalSection
+from lft_builders.aero.rfa import fit_roger
+from lft_builders.structure.typical_section import TypicalSection
 
 K = np.linspace(0.0, 2.0, 31)
 

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from lft_builders.aero.nastran import read_f06_eigenvalues, read_f06_flutter_summary, read_nastran_gaf
-from lft_builders.flutter import p_method, pk_method
+from lft_builders.flutter.solvers import p_method, pk_method
 from lft_builders.modal import ModalModel
-from lft_builders.rfa import fit_roger
+from lft_builders.aero.rfa import fit_roger
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "bah_plane"
 # robust_flutter.md section 11.3 / the data README: modal frequencies [rad/s], M_hh = I

@@ -13,27 +13,27 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from lft_builders import cases
-from lft_builders.flutter import k_method, pk_method
-from lft_builders.heavy_store_fuel import TANK_DRY_MASS_KG
+from lft_builders.cases import heavy_store as hs
+from lft_builders.flutter.solvers import k_method, pk_method
+from lft_builders.cases.heavy_store.fuel import TANK_DRY_MASS_KG
 
 
 # ------------------------------------------------------------------------------------ fuel state
 def test_fuel_mass_conservation_and_drain_order():
     for lb in np.linspace(0.0, 2600.0, 27):
-        s = cases.fuel_state(lb)
+        s = hs.fuel_state(lb)
         assert sum(s.compartments_lb.values()) == pytest.approx(lb, abs=1e-9)
         assert s.mass_kg == pytest.approx(TANK_DRY_MASS_KG + lb * 0.45359237, rel=1e-12)
         assert sum(p.mass_kg for p in s.parts) == pytest.approx(s.mass_kg, rel=1e-12)
     # middle first, then aft, then forward (seed 000)
-    assert cases.fuel_state(2000).compartments_lb == {"forward": 650.0, "middle": 700.0, "aft": 650.0}
-    assert cases.fuel_state(1000).compartments_lb == {"forward": 650.0, "middle": 0.0, "aft": 350.0}
-    assert cases.fuel_state(300).compartments_lb == {"forward": 300.0, "middle": 0.0, "aft": 0.0}
-    assert [cases.fuel_state(n).label for n in ("FFF", "FEF", "FEE", "EEE")] == ["FFF", "FEF", "FEE", "EEE"]
+    assert hs.fuel_state(2000).compartments_lb == {"forward": 650.0, "middle": 700.0, "aft": 650.0}
+    assert hs.fuel_state(1000).compartments_lb == {"forward": 650.0, "middle": 0.0, "aft": 350.0}
+    assert hs.fuel_state(300).compartments_lb == {"forward": 300.0, "middle": 0.0, "aft": 0.0}
+    assert [hs.fuel_state(n).label for n in ("FFF", "FEF", "FEE", "EEE")] == ["FFF", "FEF", "FEE", "EEE"]
 
 
 def test_cg_sequence_follows_drain_order():
-    cg = {lb: cases.fuel_state(lb).cg_x_m for lb in np.linspace(0, 2600, 53)}
+    cg = {lb: hs.fuel_state(lb).cg_x_m for lb in np.linspace(0, 2600, 53)}
     # middle drain: the middle compartment is almost centred, the CG barely moves
     assert abs(cg[2600.0] - cg[1300.0]) < 0.01
     # aft drain: the CG moves forward monotonically
@@ -45,11 +45,11 @@ def test_cg_sequence_follows_drain_order():
 
 
 def test_inertia_by_parallel_axis():
-    s = cases.fuel_state(1000)
+    s = hs.fuel_state(1000)
     # own sum: each compartment is a solid cylinder of radius r over its length
     r = 0.34
     iyy = TANK_DRY_MASS_KG * (4.6**2 / 12 + r**2 / 2) + TANK_DRY_MASS_KG * s.cg_x_m**2
-    for c in cases.COMPARTMENTS:
+    for c in hs.COMPARTMENTS:
         m = s.compartments_lb[c.name] * 0.45359237
         iyy += m * (c.length_m**2 / 12 + r**2 / 4) + m * (c.centre_x_m - s.cg_x_m) ** 2
     assert s.inertia_cg_kgm2[1] == pytest.approx(iyy, rel=1e-12)
@@ -58,25 +58,25 @@ def test_inertia_by_parallel_axis():
 @pytest.mark.parametrize("bad", [-1.0, 2600.5, float("nan"), float("inf")])
 def test_fuel_out_of_range(bad):
     with pytest.raises(ValueError, match="fuel_lb_per_tank"):
-        cases.fuel_state(bad)
+        hs.fuel_state(bad)
     with pytest.raises(ValueError, match="fuel_lb_per_tank"):
-        cases.heavy_store_wing(bad)
+        hs.heavy_store_wing(bad)
 
 
 def test_fuel_bad_names_and_types():
     with pytest.raises(KeyError, match="FFF"):
-        cases.fuel_state("FFE")
+        hs.fuel_state("FFE")
     with pytest.raises(TypeError):
-        cases.fuel_state([1000])
+        hs.fuel_state([1000])
     with pytest.raises(TypeError):
-        cases.fuel_state(True)
+        hs.fuel_state(True)
 
 
 # ------------------------------------------------------------------------------------ structure
 def test_store_rigid_body_kinetic_energy():
-    p = cases.HeavyStoreParameters()
-    s = cases.fuel_state(1000)
-    Ms = cases.store_mass_matrix(p, s)  # on [w, w', phi, theta, psi]
+    p = hs.HeavyStoreParameters()
+    s = hs.fuel_state(1000)
+    Ms = hs.store_mass_matrix(p, s)  # on [w, w', phi, theta, psi]
     zc = p.tank_axis_z_m
     xc = p.tank_centre_x_m + s.cg_x_m  # CG from the EA
     # unit plunge: 2T = total mass
@@ -88,37 +88,37 @@ def test_store_rigid_body_kinetic_energy():
     # roll (bending slope) about the EA: I_xx + m z^2
     assert Ms[1, 1] == pytest.approx(s.inertia_cg_kgm2[0] + s.mass_kg * zc**2, rel=1e-12)
     # the FE model carries exactly this store: M_fe(fuel) - M_fe(empty) = fuel part only
-    m1, m0 = cases.heavy_store_wing(1000), cases.heavy_store_wing("EEE")
+    m1, m0 = hs.heavy_store_wing(1000), hs.heavy_store_wing("EEE")
     n = m1.n_beam_dofs
     dM = m1.M_fe - m0.M_fe
     e = np.zeros(n + 2)
     e[n] = 1.0  # relative tank pitch
-    empty = cases.store_mass_matrix(p, cases.fuel_state(0))
+    empty = hs.store_mass_matrix(p, hs.fuel_state(0))
     assert e @ dM @ e == pytest.approx(Ms[3, 3] - empty[3, 3], rel=1e-10)
 
 
 def test_nominal_frequencies_and_kinds():
-    m = cases.heavy_store_wing()
-    assert m.fuel.fuel_lb == cases.NOMINAL_FUEL_LB
+    m = hs.heavy_store_wing()
+    assert m.fuel.fuel_lb == hs.NOMINAL_FUEL_LB
     np.testing.assert_allclose(m.frequencies_hz(), [4.93, 5.35, 7.22, 7.52], rtol=0.01)
-    assert m.mode_kinds == list(cases.MODE_KINDS)
+    assert m.mode_kinds == list(hs.MODE_KINDS)
     # converged in the number of elements
-    np.testing.assert_allclose(cases.heavy_store_wing(n_elements=24).frequencies_hz(), m.frequencies_hz(),
+    np.testing.assert_allclose(hs.heavy_store_wing(n_elements=24).frequencies_hz(), m.frequencies_hz(),
                                rtol=1e-2)  # linear torsion elements: 0.5 % at 12 elements
 
 
 def test_tuner_recovers_constants():
     from dataclasses import replace
 
-    p0 = replace(cases.HeavyStoreParameters(), ei_root_nm2=1.2e7, gj_root_nm2=2.2e6)
-    p, f = cases.tune_stiffnesses(p0)
-    np.testing.assert_allclose(f, cases.TARGET_FREQUENCIES_HZ, rtol=1e-5)
-    assert p.ei_root_nm2 == pytest.approx(cases.EI_ROOT_NM2, rel=2e-3)
-    assert p.gj_root_nm2 == pytest.approx(cases.GJ_ROOT_NM2, rel=2e-3)
+    p0 = replace(hs.HeavyStoreParameters(), ei_root_nm2=1.2e7, gj_root_nm2=2.2e6)
+    p, f = hs.tune_stiffnesses(p0)
+    np.testing.assert_allclose(f, hs.TARGET_FREQUENCIES_HZ, rtol=1e-5)
+    assert p.ei_root_nm2 == pytest.approx(hs.EI_ROOT_NM2, rel=2e-3)
+    assert p.gj_root_nm2 == pytest.approx(hs.GJ_ROOT_NM2, rel=2e-3)
 
 
 def test_fixed_basis_mass_is_affine_in_fuel_within_segment():
-    m = cases.heavy_store_wing(1000, n_modes=4)
+    m = hs.heavy_store_wing(1000, n_modes=4)
     np.testing.assert_allclose(m.modal_in_basis(1000).M, np.eye(4), atol=1e-10)
     dM = m.fuel_mass_sensitivity()
     for lb in (700.0, 1250.0):  # same (aft) segment
@@ -130,16 +130,16 @@ def test_fixed_basis_mass_is_affine_in_fuel_within_segment():
 # ------------------------------------------------------------------------------------ aero + flutter
 def test_unknown_aero_source():
     with pytest.raises(ValueError, match="aero source"):
-        cases.heavy_store_gaf(aero="cfd")
+        hs.heavy_store_gaf(aero="cfd")
     with pytest.raises(TypeError):
-        cases.heavy_store_gaf(model="nominal")
+        hs.heavy_store_gaf(model="nominal")
 
 
 def test_strip_fallback_table():
-    t = cases.heavy_store_gaf(aero="strip")
-    assert t.Q.shape == (6, len(cases.DEFAULT_K), 4, 4)
+    t = hs.heavy_store_gaf(aero="strip")
+    assert t.Q.shape == (6, len(hs.DEFAULT_K), 4, 4)
     assert t.source.startswith("theodorsen strip")
-    np.testing.assert_allclose(t.mach, cases.DEFAULT_MACHS)
+    np.testing.assert_allclose(t.mach, hs.DEFAULT_MACHS)
     # the tank modes carry (almost) no aerodynamic force compared with the wing modes
     assert np.abs(t.Q[2, 5, 2, 2]) < 0.05 * np.abs(t.Q[2, 5, 1, 1])
 
@@ -152,17 +152,17 @@ def dlm_available():
 def test_dlm_projection_equals_direct_dlm(dlm_available):
     from lft_builders.aero.dlm import dlm_gaf_table
 
-    m = cases.heavy_store_wing(n_modes=4)
+    m = hs.heavy_store_wing(n_modes=4)
     kw = dict(n_chord=3, n_span=6, symmetry="antisymmetric")
     k, mach = [0.0, 0.2], [0.6]
-    proj = cases.heavy_store_gaf(m, aero="dlm", k=k, mach=mach, **kw)
+    proj = hs.heavy_store_gaf(m, aero="dlm", k=k, mach=mach, **kw)
     direct = dlm_gaf_table(m.modal, k, mach, b_ref_m=proj.b_ref, **kw)
     np.testing.assert_allclose(proj.Q, direct.Q, rtol=1e-9, atol=1e-9 * np.abs(direct.Q).max())
 
 
 def test_pk_and_k_method_agree_at_nominal(dlm_available):
-    m = cases.heavy_store_wing()
-    tab = cases.heavy_store_gaf(m, aero="dlm").at_mach(0.6)
+    m = hs.heavy_store_wing()
+    tab = hs.heavy_store_gaf(m, aero="dlm").at_mach(0.6)
     rho = 1.225
     pk = pk_method(m.modal, tab, np.linspace(100.0, 350.0, 26), rho_kgm3=rho, mach=0.6)
     km = k_method(m.modal, tab, np.linspace(0.08, 0.3, 89), rho_kgm3=rho, mach=0.6)
@@ -175,7 +175,7 @@ def test_pk_and_k_method_agree_at_nominal(dlm_available):
 def test_fig9_trend_dip_then_rise(dlm_available):
     """Seed 000 Fig. 9 and text: FFF 0.70 -> FEF 0.58 (dip), rise again after FEF, nominal ~0.70,
     torsion-mode flutter; EEE stable to Mach 0.9. (FEE: stable here, 'similar to FEF' in the seed.)"""
-    r = cases.flutter_mach_vs_fuel(["FFF", 2000, "FEF", cases.NOMINAL_FUEL_LB, "FEE", "EEE"], aero="dlm")
+    r = hs.flutter_mach_vs_fuel(["FFF", 2000, "FEF", hs.NOMINAL_FUEL_LB, "FEE", "EEE"], aero="dlm")
     m_fff, m_2000, m_fef, m_nom, m_fee, m_eee = r.flutter_mach
     assert not r.unstable_at_start.any()
     assert m_fff > m_2000 > m_fef  # dip from FFF to FEF
@@ -192,31 +192,34 @@ def test_fig9_trend_dip_then_rise(dlm_available):
 def test_added_damping_delays_classical_flutter(dlm_available):
     """Seed Table 3: +0.03 structural damping raises the flutter Mach (the 'highest' corner) but the
     wing still flutters below Mach 0.9 at 2000 lb/tank; a steeper rise at FFF than at FEF."""
-    g0 = cases.flutter_mach_vs_fuel(["FFF", 2000, "FEF"], aero="dlm").flutter_mach
-    g3 = cases.flutter_mach_vs_fuel(["FFF", 2000, "FEF"], aero="dlm", damping_g=0.03).flutter_mach
+    g0 = hs.flutter_mach_vs_fuel(["FFF", 2000, "FEF"], aero="dlm").flutter_mach
+    g3 = hs.flutter_mach_vs_fuel(["FFF", 2000, "FEF"], aero="dlm", damping_g=0.03).flutter_mach
     assert np.all(np.isfinite(g3)) and np.all(g3 < 0.9)
     assert np.all(g3 - g0 > 0.04) and np.all(g3 - g0 < 0.2)
 
 
 def test_washout_kinematics():
     """Aerodynamic incidence = structural twist - tan(L_ea) x bending slope (swept-beam washout)."""
-    p = cases.HeavyStoreParameters()
+    p = hs.HeavyStoreParameters()
     pf = p.planform()
     x_ea = lambda y: pf.x_le(y) + p.elastic_axis_fraction * pf.chord(y)  # noqa: E731
-    assert cases.elastic_axis_sweep_tan(p) == pytest.approx((x_ea(4.0) - x_ea(1.0)) / 3.0, rel=1e-12)
-    m = cases.heavy_store_wing(n_modes=2)
+    assert hs.elastic_axis_sweep_tan(p) == pytest.approx((x_ea(4.0) - x_ea(1.0)) / 3.0, rel=1e-12)
+    m = hs.heavy_store_wing(n_modes=2)
     sh = m.modal.mode_shapes
     np.testing.assert_allclose(sh["twist_rad"],
-                               sh["structural_twist_rad"] - cases.elastic_axis_sweep_tan(p) * sh["slope_rad"],
+                               sh["structural_twist_rad"] - hs.elastic_axis_sweep_tan(p) * sh["slope_rad"],
                                rtol=1e-12, atol=1e-15)
-    m0 = cases.heavy_store_wing(n_modes=2, params=replace(p, washout_factor=0.0))
+    m0 = hs.heavy_store_wing(n_modes=2, params=replace(p, washout_factor=0.0))
     sh0 = m0.modal.mode_shapes
     np.testing.assert_allclose(sh0["twist_rad"], sh0["structural_twist_rad"])
     with pytest.raises(ValueError, match="washout_factor"):
-        cases.heavy_store_wing(params=replace(p, washout_factor=-1.0))
+        hs.heavy_store_wing(params=replace(p, washout_factor=-1.0))
 
 
 def test_case_registry():
-    assert cases.get_case("heavy_store")["nominal_fuel_lb_per_tank"] == cases.NOMINAL_FUEL_LB
-    with pytest.raises(KeyError, match="heavy_store"):
-        cases.get_case("f16")
+    from lft_builders.cases.registry import embedded_cases, load_case
+
+    assert "heavy-store" in [c["name"] for c in embedded_cases()]
+    assert load_case("heavy-store", aero="strip").options["fuel_lb_per_tank"] == hs.NOMINAL_FUEL_LB
+    with pytest.raises(KeyError, match="heavy-store"):
+        load_case("f16")

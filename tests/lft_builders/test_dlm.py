@@ -26,7 +26,7 @@ from lft_builders.aero.dlm import (  # noqa: E402
     wing_aerogrid,
 )
 from lft_builders.modal import ModalModel  # noqa: E402
-from lft_builders.structures import WingPlanform  # noqa: E402
+from lft_builders.structure import WingPlanform  # noqa: E402
 
 
 # ----------------------------------------------------------------------------- independent refs
@@ -242,7 +242,7 @@ def _k_method_flutter(mm, table, rho=1.225, omega_max=200.0):
 
 def test_goland_dlm_flutters_above_strip_theory():
     from lft_builders.aero.theodorsen import strip_theory_gaf
-    from lft_builders.structures import goland_wing
+    from lft_builders.structure import goland_wing
 
     mm = goland_wing(n_elements=12).modal_model(n_modes=3)
     k = np.concatenate([[0.0], np.linspace(0.25, 0.8, 23)])
@@ -258,11 +258,11 @@ def test_goland_dlm_flutters_above_strip_theory():
 
 def test_goland_dlm_pk_method_cross_check():
     """The same comparison through the package's p-k solver (NASTRAN PK formulation)."""
-    flutter = pytest.importorskip("lft_builders.flutter")
+    flutter = pytest.importorskip("lft_builders.flutter.solvers")
     if not hasattr(flutter, "pk_method"):
-        pytest.skip("lft_builders.flutter.pk_method not available")
+        pytest.skip("lft_builders.flutter.solvers.pk_method not available")
     from lft_builders.aero.theodorsen import strip_theory_gaf
-    from lft_builders.structures import goland_wing
+    from lft_builders.structure import goland_wing
 
     mm = goland_wing(n_elements=12).modal_model(n_modes=3)
     k = np.concatenate([[0.0], np.linspace(0.2, 0.9, 15)])

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from lft_builders.aero.table import GAFTable
-from lft_builders.flutter import k_method, mac, match_point, match_roots, p_method, pk_method
-from lft_builders.rfa import fit_roger
-from lft_builders.typical_section import TypicalSection
+from lft_builders.flutter.solvers import k_method, mac, match_point, match_roots, p_method, pk_method
+from lft_builders.aero.rfa import fit_roger
+from lft_builders.structure.typical_section import TypicalSection
 
 matplotlib.use("Agg")
 UF, WF = 2.170, 0.644  # Hodges & Pierce: U_f / (b w_theta), w_f / w_theta

@@ -2,8 +2,8 @@
 
 Both sides of every comparison use the same RFA; the reference side never touches the LFT:
 
-* dynamic-pressure LFT (exact crossing, :func:`lft_builders.margins.nominal_margin`) against
-  :func:`lft_builders.flutter.p_method` (eigenvalues of :func:`lft_builders.aeroelastic.
+* dynamic-pressure LFT (exact crossing, :func:`lft_builders.robust.nominal.nominal_margin`) against
+  :func:`lft_builders.flutter.solvers.p_method` (eigenvalues of :func:`lft_builders.flutter.aeroelastic.
   aeroelastic_state_space`, root tracking, crossing refinement) on a q sweep at fixed speed;
 * Mach LFT (polynomial-in-Mach RFA coefficients, one repeated real Mach block) against the same
   p-method fed with the *same* polynomial coefficients (an RFA whose ``at_mach`` evaluates the
@@ -22,13 +22,13 @@ import itertools
 import numpy as np
 import pytest
 
-from lft_builders import lfts
+from lft_builders.robust import lfts
 from lft_builders.aero.table import GAFTable
 from lft_builders.aero.theodorsen import strip_theory_gaf
-from lft_builders.margins import nominal_margin, p_method_scan
-from lft_builders.match_point import brute_force_margins, robust_flutter_margin
-from lft_builders.rfa import RFA, fit_roger
-from lft_builders.structures import goland_wing
+from lft_builders.robust.nominal import nominal_margin, p_method_scan
+from lft_builders.robust.margin import brute_force_margins, robust_flutter_margin
+from lft_builders.aero.rfa import RFA, fit_roger
+from lft_builders.structure import goland_wing
 
 
 def _goland(n_modes, betas, machs):
@@ -76,7 +76,7 @@ def _polynomial_rfa(rfa, fit):
 
 
 def test_goland_dq_margin_equals_p_method(goland4):
-    from lft_builders.flutter import p_method
+    from lft_builders.flutter.solvers import p_method
 
     mm, rfa = goland4
     r5 = rfa.at_mach(0.5)
@@ -99,7 +99,7 @@ def test_goland_dq_margin_equals_p_method(goland4):
 
 
 def test_goland_mach_match_point_equals_mach_fitted_p_method(goland4):
-    from lft_builders.flutter import p_method
+    from lft_builders.flutter.solvers import p_method
 
     mm, rfa = goland4
     flt = lfts.mach_lft(mm, rfa, mach=0.3, mach_range=(0.3, 0.8), altitude_m=0.0, order=2)
@@ -176,7 +176,7 @@ def test_goland_unstable_everywhere_refuses_a_false_claim(robust2):
     """Just below the reached highest value the worst-case set is still stable (direct model):
     the certificate must not claim that every set is unstable there (it did before the guard band
     on the frequency intervals, on the typical section)."""
-    from lft_builders.match_point import certify_unstable_everywhere
+    from lft_builders.robust.margin import certify_unstable_everywhere
 
     flt, bf = robust2
     wc = bf.argmax
@@ -192,7 +192,7 @@ def test_goland_robust_lowest_certified(robust2):
     """Certified lower bound <= every grid value <= search upper bound, gap < 1 %.
 
     Fixed target 0.2 % below the searched value, branch and bound on the structural box
-    (``method="boxes"``, :func:`lft_builders.robust_certificates.certify_stable_box`). Measured:
+    (``method="boxes"``, :func:`lft_builders.robust.certificates.certify_stable_box`). Measured:
     one box, 119 D-G solves, 124 frequency intervals, ~45-60 s; bound 0.332823 vs 0.333490
     (gap 0.2 %). Before: a 60-solve cover budget and touching interval ends rejected by the guard
     band made the certificate fail (362 solves, 220-340 s)."""

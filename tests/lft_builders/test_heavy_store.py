@@ -12,8 +12,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from lft_builders import cases
-from lft_builders.beam import goland_wing
+from lft_builders.cases import heavy_store as hs
+from lft_builders.structure.beam import goland_wing
 
 
 def test_point_operator_and_sample_are_exact_at_nodes_and_for_cubics():
@@ -49,10 +49,10 @@ def test_beam_helpers_reject_bad_input():
 
 
 def test_tuner_hits_targets_from_a_perturbed_start():
-    p0 = replace(cases.HeavyStoreParameters(), ei_root_nm2=0.8 * cases.EI_ROOT_NM2,
-                 gj_root_nm2=1.15 * cases.GJ_ROOT_NM2, pylon_pitch_stiffness_nmprad=1.3e7)
-    p, f = cases.tune_stiffnesses(p0)
-    m = cases.heavy_store_wing(params=p)
-    np.testing.assert_allclose(m.frequencies_hz(), cases.TARGET_FREQUENCIES_HZ, rtol=1e-5)
-    assert m.mode_kinds == list(cases.MODE_KINDS)
-    assert p.ei_root_nm2 == pytest.approx(cases.EI_ROOT_NM2, rel=2e-3)
+    p0 = replace(hs.HeavyStoreParameters(), ei_root_nm2=0.8 * hs.EI_ROOT_NM2,
+                 gj_root_nm2=1.15 * hs.GJ_ROOT_NM2, pylon_pitch_stiffness_nmprad=1.3e7)
+    p, f = hs.tune_stiffnesses(p0)
+    m = hs.heavy_store_wing(params=p)
+    np.testing.assert_allclose(m.frequencies_hz(), hs.TARGET_FREQUENCIES_HZ, rtol=1e-5)
+    assert m.mode_kinds == list(hs.MODE_KINDS)
+    assert p.ei_root_nm2 == pytest.approx(hs.EI_ROOT_NM2, rel=2e-3)

@@ -7,7 +7,7 @@ import scipy.io
 from lft_builders.aero.table import GAFTable
 from lft_builders.io import load, save
 from lft_builders.modal import ModalModel
-from lft_builders.rfa import fit_roger
+from lft_builders.aero.rfa import fit_roger
 
 K = np.linspace(0.0, 1.0, 6)
 

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from lft_builders import lfts
+from lft_builders.robust import lfts
 from lft_builders.aero.table import GAFTable
-from lft_builders.rfa import fit_roger
+from lft_builders.aero.rfa import fit_roger
 
 
 def _rel(a, b):
@@ -25,7 +25,7 @@ def test_dynamic_pressure_lft_matches_direct(ts_case, frozen):
 
 
 def test_direct_matches_aeroelastic_module(ts_case):
-    from lft_builders.aeroelastic import aeroelastic_state_space
+    from lft_builders.flutter.aeroelastic import aeroelastic_state_space
 
     ts, mm, rfa = ts_case
     flt = lfts.mach_lft(mm, rfa, mach=0.5, mach_range=(0.3, 0.8), density_kgm3=1.225,
@@ -104,7 +104,7 @@ def test_bad_inputs(ts_case):
 @pytest.mark.slow
 def test_goland_mach_lft_4_modes_4_lags():
     from lft_builders.aero.theodorsen import strip_theory_gaf
-    from lft_builders.structures import goland_wing
+    from lft_builders.structure import goland_wing
 
     mm = goland_wing().modal_model(n_modes=4)
     k = np.linspace(0, 1.5, 31)
@@ -124,8 +124,8 @@ def test_goland_mach_lft_4_modes_4_lags():
 @pytest.fixture(scope="module")
 def heavy_store_dlm():
     pytest.importorskip("panelaero")
-    from lft_builders.heavy_store import heavy_store_wing
-    from lft_builders.heavy_store_aero import heavy_store_gaf
+    from lft_builders.cases.heavy_store.model import heavy_store_wing
+    from lft_builders.cases.heavy_store.aero import heavy_store_gaf
 
     out = {}
     for fuel in (2600.0, 1500.0):
@@ -141,8 +141,8 @@ def test_heavy_store_mach_lft_flutter_equals_pk(heavy_store_dlm, fuel):
     Regression: bunched automatic lags + a p11 crossing search that missed the in-range crossing
     gave flutter Mach 1.5-3.3 (outside the fit range) for 1500-2000 lb; p-k gives 0.575 at 1500 lb.
     """
-    from lft_builders.flutter import pk_method
-    from lft_builders.margins import nominal_margin
+    from lft_builders.flutter.solvers import pk_method
+    from lft_builders.robust.nominal import nominal_margin
 
     m, tab = heavy_store_dlm[fuel]
     pk = pk_method(m.modal, tab, machs=np.linspace(0.4, 0.9, 26), altitude_m=0.0).flutter

@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from lft_builders import lfts
-from lft_builders.margins import nominal_margin, p_method_scan
-from lft_builders.match_point import brute_force_margins, robust_flutter_margin
-from lft_builders.rfa import RFA, fit_roger
-from lft_builders.typical_section import TypicalSection
+from lft_builders.robust import lfts
+from lft_builders.robust.nominal import nominal_margin, p_method_scan
+from lft_builders.robust.margin import brute_force_margins, robust_flutter_margin
+from lft_builders.aero.rfa import RFA, fit_roger
+from lft_builders.structure.typical_section import TypicalSection
 
 
 def test_hodges_pierce_speed_margin_jones():
@@ -24,7 +24,7 @@ def test_hodges_pierce_speed_margin_jones():
 
 @pytest.mark.parametrize("frozen", [False, True])
 def test_dq_margin_equals_p_method(ts_case, frozen):
-    from lft_builders.flutter import p_method
+    from lft_builders.flutter.solvers import p_method
 
     ts, mm, rfa = ts_case
     r6 = rfa.at_mach(0.6)
@@ -50,7 +50,7 @@ def _dense_rfa(fit, n=201):
 
 
 def test_mach_match_point_equals_mach_fitted_p_method(ts_case):
-    from lft_builders.flutter import p_method
+    from lft_builders.flutter.solvers import p_method
 
     ts, mm, rfa = ts_case
     flt = lfts.mach_lft(mm, rfa, mach=0.4, mach_range=(0.3, 0.8), density_kgm3=1.225,
@@ -129,7 +129,7 @@ def _ts_three_params(ts_case):
 def test_screened_range_equals_all_exact_search_and_brute_force(ts_case):
     """robust_flutter_range (p-method screen, shared cache) picks the same corners and values as
     the all-exact search, with fewer crossings; brute-force p-method on the corners agrees."""
-    from lft_builders.match_point import FlutterEvaluator, robust_flutter_range
+    from lft_builders.robust.margin import FlutterEvaluator, robust_flutter_range
 
     flt = _ts_three_params(ts_case)
     ev = FlutterEvaluator(flt, start=0.3)
@@ -152,7 +152,7 @@ def test_screened_range_equals_all_exact_search_and_brute_force(ts_case):
 
 
 def test_evaluator_screen_matches_exact_and_reports_unstable_start(ts_case):
-    from lft_builders.match_point import FlutterEvaluator
+    from lft_builders.robust.margin import FlutterEvaluator
 
     flt = _ts_three_params(ts_case)
     ev = FlutterEvaluator(flt, start=0.3)

@@ -1,5 +1,5 @@
 """Branch and bound on the structural box for the certified lowest flutter value
-(:func:`lft_builders.robust_certificates.certify_stable_box`).
+(:func:`lft_builders.robust.certificates.certify_stable_box`).
 
 Typical section, +-10 % on each of two stiffnesses (plunge, pitch), Mach LFT at sea level. The
 claim "no admissible set flutters for Mach in [start, bound]" is checked against independent
@@ -13,9 +13,9 @@ import json
 import numpy as np
 import pytest
 
-from lft_builders import lfts
-from lft_builders.match_point import brute_force_margins, robust_flutter_margin
-from lft_builders.robust_certificates import certify_stable_box, certify_stable_from
+from lft_builders.robust import lfts
+from lft_builders.robust.margin import brute_force_margins, robust_flutter_margin
+from lft_builders.robust.certificates import certify_stable_box, certify_stable_from
 
 
 @pytest.fixture(scope="module")

@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lft_builders.report import table3_text, write_report
-from lft_builders.studies import FuelSweepResult, StudyResult, run_study
-from lft_builders.study_file import parse_study
+from lft_builders.study.report import table3_text, write_report
+from lft_builders.study.runner import FuelSweepResult, StudyResult, run_study
+from lft_builders.study.spec import parse_study
 
 ROOT = Path(__file__).resolve().parents[2]
 MACH_TEXTBOOK = 2.170 * 50.0 / 340.294

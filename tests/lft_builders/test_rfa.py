@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from lft_builders.aero.table import GAFTable
-from lft_builders.rfa import fit_roger, karpel_lags
-from lft_builders.typical_section import TypicalSection
+from lft_builders.aero.rfa import fit_roger, karpel_lags
+from lft_builders.structure.typical_section import TypicalSection
 
 matplotlib.use("Agg")
 K = np.linspace(0.0, 2.0, 31)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from lft_builders.structures import BeamWing, PointMass, TypicalSection, WingPlanform, goland_wing
+from lft_builders.structure import BeamWing, PointMass, TypicalSection, WingPlanform, goland_wing
 
 
 def _k_method_flutter(M, K, table, rho, k_grid):

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lft_builders.study_file import StudyFileError, load_study, parse_study
+from lft_builders.study.spec import StudyFileError, load_study, parse_study
 
 ROOT = Path(__file__).resolve().parents[2]
 TS_TOML = ROOT / "tests" / "data" / "studies" / "typical_section.toml"
@@ -134,7 +134,7 @@ def test_example_heavy_store_toml_is_valid():
 
 @pytest.fixture(scope="module")
 def ts_result():
-    from lft_builders.studies import run_study
+    from lft_builders.study.runner import run_study
 
     return run_study(TS_TOML)
 
@@ -160,8 +160,8 @@ def test_robust_row_against_brute_force(ts_result):
     """Table-3 row: extremes on the box corners, confirmed by p-method scans of every corner."""
     import itertools
 
-    from lft_builders.margins import p_method_scan
-    from lft_builders.studies import StudyContext, _structural
+    from lft_builders.robust.nominal import p_method_scan
+    from lft_builders.study.runner import StudyContext, _structural
 
     (row,) = ts_result.robust
     assert row.confirmed and row.contains_nominal
@@ -212,8 +212,8 @@ def test_table3_columns_and_json(ts_result):
 @pytest.mark.slow
 def test_heavy_store_example_study(tmp_path):
     """The README's main job (slow): Table 3, Fig. 9, the checks."""
-    from lft_builders.report import write_report
-    from lft_builders.studies import run_study
+    from lft_builders.study.report import write_report
+    from lft_builders.study.runner import run_study
 
     res = run_study(ROOT / "examples" / "heavy_store.toml")
     files = write_report(res, tmp_path)
@@ -232,7 +232,7 @@ def test_heavy_store_example_study(tmp_path):
 def test_blas_thread_limit_restores_and_validates():
     import numpy as np
 
-    from lft_builders.studies import _openblas_handles, blas_thread_limit, run_study
+    from lft_builders.study.runner import _openblas_handles, blas_thread_limit, run_study
 
     before = [int(g()) for g, _ in _openblas_handles()]
     with blas_thread_limit(1):

@@ -15,7 +15,7 @@ from lft_builders.aero.theodorsen import (
     theodorsen_jones,
 )
 from lft_builders.modal import ModalModel
-from lft_builders.structures import TypicalSection, WingPlanform, goland_wing
+from lft_builders.structure import TypicalSection, WingPlanform, goland_wing
 
 # Theodorsen's F(k), G(k) as tabulated in Bisplinghoff, Ashley & Halfman / Fung (4 decimals).
 TABLE = {

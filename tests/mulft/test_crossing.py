@@ -9,7 +9,7 @@ import pytest
 
 from mulft import Parameter, UncertainStateSpace
 from mulft.blocks import BlockStructure, RealScalar
-from mulft.crossing import (
+from mulft.real.crossing import (
     close_blocks,
     closed_loop_a,
     parameter_crossings,

@@ -1,4 +1,4 @@
-"""Guard band of the frequency-interval cover (:func:`mulft.intervals._guarded`).
+"""Guard band of the frequency-interval cover (:func:`mulft.real.intervals._guarded`).
 
 Two certified intervals whose ends touch to round-off leave a frequency that no certificate
 covers strictly; the cover must see a gap there (and probe it) rather than call the axis covered.
@@ -6,7 +6,7 @@ covers strictly; the cover must see a gap there (and probe it) rather than call 
 
 import numpy as np
 
-from mulft.intervals import CertifiedInterval, _first_gap, _guarded
+from mulft.real.intervals import CertifiedInterval, _first_gap, _guarded
 
 
 def _iv(lo, hi, w0):

@@ -5,9 +5,9 @@ import pytest
 from scipy.optimize import minimize_scalar
 
 from mulft import BlockStructure, ComplexScalar, RealScalar
-from mulft.certificates import verify_lower
-from mulft.lower_bound import power_iteration
-from mulft.lower_local import local_lower_polish
+from mulft.bounds.certificates import verify_lower
+from mulft.bounds.lower import power_iteration
+from mulft.bounds.lower_local import local_lower_polish
 
 
 def rank_one_mu(z, n_real):

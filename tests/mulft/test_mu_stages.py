@@ -4,12 +4,12 @@ import numpy as np
 import pytest
 
 from mulft import BlockStructure, ComplexFull, ComplexScalar, RealScalar
-from mulft.certificates import certified_upper, verify_lower
-from mulft.descent import dg_descent
-from mulft.gain_lower_bound import gain_lower_bound
-from mulft.lmi_ipm import _units
+from mulft.bounds.certificates import certified_upper, verify_lower
+from mulft.bounds.descent import dg_descent
+from mulft.bounds.lower_gain import gain_lower_bound
+from mulft.bounds.lmi_ipm import _units
 from mulft.mu import mu
-from mulft.scalings import scaling_basis
+from mulft.bounds.scalings import scaling_basis
 
 
 def _cplx(rng, *shape):

@@ -1,11 +1,11 @@
-"""Free-frequency ray search (mulft.ray_search) against closed-loop eigenvalue scans."""
+"""Free-frequency ray search (mulft.real.ray_search) against closed-loop eigenvalue scans."""
 
 import numpy as np
 import pytest
 
 from mulft.blocks import BlockStructure, RealScalar
-from mulft.crossing import closed_loop_a
-from mulft.ray_search import real_ray_search
+from mulft.real.crossing import closed_loop_a
+from mulft.real.ray_search import real_ray_search
 
 
 def _plant(seed, nx=8, reps=(2, 1, 1)):

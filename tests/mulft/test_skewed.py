@@ -1,4 +1,4 @@
-"""Certified skewed margins (mulft.skewed) against independent ground truth."""
+"""Certified skewed margins (mulft.real.skewed) against independent ground truth."""
 
 import json
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from mulft.blocks import BlockStructure, RealScalar
-from mulft.crossing import closed_loop_a, real_crossings
-from mulft.skewed import DGFeasibility, certified_skewed_margin, recenter_plant
+from mulft.real.crossing import closed_loop_a, real_crossings
+from mulft.real.skewed import DGFeasibility, certified_skewed_margin, recenter_plant
 
 
 def _c3():

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from mulft.blocks import BlockStructure, ComplexScalar, RealScalar
-from mulft.crossing import closed_loop_a
-from mulft.dg_feasibility import DGFeasibility
-from mulft.skewed import certified_skewed_margin, scaled_names
+from mulft.real.crossing import closed_loop_a
+from mulft.real.dg_feasibility import DGFeasibility
+from mulft.real.skewed import certified_skewed_margin, scaled_names
 
 
 def _real_spectrum(n, rho, seed):

@@ -8,7 +8,7 @@ import pytest
 
 from mulft import Parameter, UncertainStateSpace
 from mulft.blocks import BlockStructure, ComplexFull, RealScalar
-from mulft.crossing import closed_loop_a
+from mulft.real.crossing import closed_loop_a
 from mulft.stability import robust_stability, worst_case_margin
 
 
@@ -262,7 +262,7 @@ def _tiny_plant():
 def test_fallback_flagged_when_skewed_certificate_fails(monkeypatch):
     # wiring only (fast): a failing skewed certificate routes to the bisection, flagged
     import mulft.stability as stab
-    from mulft.skewed import SkewedCertificate
+    from mulft.real.skewed import SkewedCertificate
 
     failed = SkewedCertificate(0.0, (0.0, 0.0), False, 1.0, message="budget exhausted")
     monkeypatch.setattr(stab, "_skewed_lower", lambda *a, **k: failed)

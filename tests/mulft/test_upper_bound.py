@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from mulft import BlockStructure, ComplexScalar, RealScalar
-from mulft.certificates import verify_upper
+from mulft.bounds.certificates import verify_upper
 from mulft.mu import mu
-from mulft.upper_bound import lmi_is_large, upper_bound_stages
+from mulft.bounds.upper import lmi_is_large, upper_bound_stages
 
 
 def _cplx(rng, *shape):

@@ -1,0 +1,1 @@
+"""Embedded example cases: the registry (``load_case``) and the models behind it."""

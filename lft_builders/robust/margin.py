@@ -1,0 +1,558 @@
+"""Robust match-point flutter margins over a box of structural parameters.
+
+For a :class:`lft_builders.FlutterLFT` with a flight block (typically Mach at a fixed altitude, so
+the result is a match-point flutter Mach) and structural blocks (mass, damping, stiffness), the
+*lowest* flutter value over the box is ``min_theta first_crossing(theta)`` and the *highest* is the
+``max``. :func:`robust_flutter_margin` returns, for the lowest:
+
+* ``upper_bound``: the exact flutter value at a worst-case parameter set found by a search
+  (corners of the box first, then a pattern search), verified on the directly built model and
+  confirmed by the p-method (:func:`lft_builders.robust.nominal.p_method_scan`);
+* ``lower_bound``: certified by skewed D-G mu (:func:`mulft.real.skewed.certified_skewed_margin`,
+  chained by :func:`lft_builders.robust.certificates.certify_stable_from`): the flight block on
+  one-sided intervals ``[x_i, x_i + s_i]`` from ``start`` (the LFT re-centred on each), the
+  structural blocks over their box, D-G certificates covering ``[0, inf]`` with Hamiltonian
+  frequency intervals: no admissible parameter set flutters in ``[start, lower_bound]``. A
+  certificate whose frequency cover does not survive a small relative guard band
+  (:func:`lft_builders.robust.certificates.guarded_cover`) is not trusted. Only values between
+  ``start`` and the search value are examined; nothing outside is reported.
+
+The corners of the box are *screened* first (``screen=True``, default): the p-method count of
+unstable eigenvalues of the directly built model on a dense Mach grid, bisected (milliseconds per
+corner), ranks the corners; the exact LFT crossing (a Kronecker pencil, about a second each) then
+runs only on the corners that can be the extreme (every corner whose screened value lies within
+``1e-4`` relative of the best exact value, repeated until none is left). :func:`robust_flutter_range`
+returns both ends from one shared set of evaluations.
+
+For the *highest* value the roles swap. ``lower_bound`` is the exact flutter value of the
+worst-case set found by the search (a value *reached* by an admissible set, verified on the direct
+model). ``upper_bound`` (``certify=True``) is certified by
+:func:`lft_builders.robust.certificates.certify_unstable_everywhere` at ``U = value (1 + eps)``:
+with the flight block closed at ``U``, D-G mu proves that no admissible set has an eigenvalue on
+the imaginary axis, and the centre of the box is unstable; eigenvalues are continuous over the
+connected box, so *every* admissible set is unstable at ``U`` and has therefore fluttered (first
+onset above ``start``) at or below ``U``. What is not claimed: that flutter persists above the
+first onset, or anything outside the LFT's (and the Mach fit's) range. When that proof fails (e.g.
+a set that is stable again at ``U`` after a hump mode), ``upper_bound = inf`` and
+``certified=False``.
+
+:func:`brute_force_margins` evaluates the p-method on a grid (or the corners) of the structural
+box: the independent cross-check that the robust bound is never optimistic.
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from lft_builders.robust.nominal import BruteForceResult, MarginPoint, _jf, brute_force_margins, nominal_margin, p_method_scan
+from lft_builders.robust.certificates import (
+    StableBoxCertificate,
+    _certify_highest,
+    certify_stable_box,
+    certify_stable_from,
+    certify_unstable_everywhere,
+    guarded_cover,
+)
+
+__all__ = ["RobustFlutterMargin", "robust_flutter_margin", "robust_flutter_range", "FlutterEvaluator",
+           "BruteForceResult", "brute_force_margins", "certify_stable_from", "certify_unstable_everywhere",
+           "certify_stable_box", "StableBoxCertificate"]
+
+_SCREEN_RTOL = 1e-4  # screened values this close to the best exact value get an exact crossing
+
+
+@dataclass
+class RobustFlutterMargin:
+    """Robust flutter margin (lowest or highest flutter value over the structural box).
+
+    Attributes
+    ----------
+    side : {"lowest", "highest"}
+    parameter : str
+        Flight-parameter name (``"mach"`` for match-point margins).
+    lower_bound, upper_bound : float
+        Bounds on the robust flutter value (physical units).
+    gap : float
+        ``upper_bound / lower_bound - 1``.
+    certified : bool
+        The bound opposite to the search side is certified (mu engine, frequency intervals):
+        ``lower_bound`` for ``side="lowest"``, ``upper_bound`` for ``side="highest"``. The
+        other bound is a value reached by an admissible parameter set (verified).
+    worst_case : dict
+        Physical values of the structural parameters at the worst case.
+    worst_case_normalised : dict
+    point : MarginPoint
+        Exact flutter point at the worst case (LFT crossing, verified on the direct model).
+    p_method : MarginPoint or None
+        p-method on the direct model at the worst case.
+    p_method_agrees : bool
+        ``|p_method.value / point.value - 1| <= max(gap, 1e-6)``.
+    evaluations : list of (dict, float)
+        Every structural parameter set evaluated by the search and its flutter value.
+    mu : list of dict
+        The skewed-margin computations behind the certified bound (interval, alpha bounds).
+    time_s : dict
+    message : str
+    n_exact, n_screened : int
+        Exact LFT crossings and p-method screening scans this call computed (evaluations shared
+        through a :class:`FlutterEvaluator` are counted by the call that computed them).
+    """
+
+    side: str
+    parameter: str
+    lower_bound: float
+    upper_bound: float
+    certified: bool
+    worst_case: dict
+    worst_case_normalised: dict
+    point: MarginPoint | None
+    p_method: MarginPoint | None
+    p_method_agrees: bool
+    evaluations: list = field(default_factory=list)
+    mu: list = field(default_factory=list)
+    time_s: dict = field(default_factory=dict)
+    message: str = ""
+    n_exact: int = 0
+    n_screened: int = 0
+
+    @property
+    def gap(self) -> float:
+        if not (self.lower_bound > 0 and np.isfinite(self.upper_bound)):
+            return np.inf
+        return self.upper_bound / self.lower_bound - 1
+
+    @property
+    def certified_bound(self) -> str | None:
+        """``"lower"`` or ``"upper"``: which bound the mu certificate proves (None: neither)."""
+        if not self.certified:
+            return None
+        return "lower" if self.side == "lowest" else "upper"
+
+    def to_dict(self) -> dict:
+        return {"side": self.side, "parameter": self.parameter, "lower_bound": _jf(self.lower_bound),
+                "certified_bound": self.certified_bound,
+                "reached_bound": "upper" if self.side == "lowest" else "lower",
+                "upper_bound": _jf(self.upper_bound), "gap": _jf(self.gap), "certified": self.certified,
+                "worst_case": {k: float(v) for k, v in self.worst_case.items()},
+                "worst_case_normalised": {k: float(v) for k, v in self.worst_case_normalised.items()},
+                "point": None if self.point is None else self.point.to_dict(),
+                "p_method": None if self.p_method is None else self.p_method.to_dict(),
+                "p_method_agrees": bool(self.p_method_agrees),
+                "evaluations": [{"values": {k: float(v) for k, v in d.items()}, "flutter": _jf(f)}
+                                for d, f in self.evaluations],
+                "mu": self.mu, "time_s": dict(self.time_s), "message": self.message,
+                "n_exact": int(self.n_exact), "n_screened": int(self.n_screened)}
+
+    def plot(self, ax=None):
+        """Flutter value of every evaluated parameter set, with the bounds."""
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            _, ax = plt.subplots()
+        vals = [f for _, f in self.evaluations if np.isfinite(f)]
+        ax.plot(range(len(vals)), vals, "o", ms=3, label="evaluated parameter sets")
+        ax.axhline(self.lower_bound, color="g", ls=":", label="lower bound")
+        ax.axhline(self.upper_bound, color="r", ls="-.", label="upper bound")
+        ax.set_xlabel("evaluation")
+        ax.set_ylabel(f"flutter {self.parameter}")
+        ax.legend()
+        return ax
+
+
+def _flutter_value(flt, deltas, start):
+    phys = flt.physical(deltas)
+    st = {n: v for n, v in phys.items() if n != flt.flight}
+    try:
+        m = nominal_margin(flt, structural=st, start=start)
+    except ValueError:
+        return start, None  # unstable at start: flutter at (or below) the start
+    return (np.inf, None) if m.point is None else (m.point.value, m.point)
+
+
+class FlutterEvaluator:
+    """Flutter values of structural parameter sets of one LFT, cached and shared between searches.
+
+    Two levels, each cached per normalised parameter set (rounded to 1e-12):
+
+    * :meth:`exact` -- the exact LFT crossing (:func:`lft_builders.robust.nominal.nominal_margin`, a
+      Kronecker pencil for small models): ``(value, MarginPoint or None)``;
+    * :meth:`screen` -- the p-method on the directly built model
+      (:func:`lft_builders.robust.nominal.p_method_scan`): the count of unstable eigenvalues on a grid of
+      spacing ``(upper - start) / (screen_points - 1)`` from ``start`` to ``screen_stop`` (default
+      ``start + 4 (upper - start)``, beyond the range because the exact crossing also reports
+      extrapolated values), the first increase bisected. ``inf`` means stable up to
+      ``screen_stop``. A ranking device only: every reported value comes from :meth:`exact`.
+
+    Share one evaluator between :func:`robust_flutter_margin` calls on the same LFT and start
+    (``evaluator=``) so the lowest and highest searches do not repeat crossings.
+
+    Parameters
+    ----------
+    flt : FlutterLFT
+    start : float, optional
+        Flight-parameter value the crossings start from (default: the lower end of its range).
+    screen_points : int
+        Grid points of the screening scan over ``[start, upper]`` (default 241).
+    screen_stop : float, optional
+
+    Examples
+    --------
+    >>> from lft_builders.cases.registry import load_case
+    >>> from lft_builders.robust.lfts import mach_lft, stiffness_parameter
+    >>> c = load_case("typical-section")
+    >>> flt = mach_lft(c.modal, c.rfa(), mach=0.3, mach_range=(0.1, 0.6), altitude_m=0.0,
+    ...                structural=[stiffness_parameter(c.modal, percent=10)])
+    >>> ev = FlutterEvaluator(flt, start=0.1)
+    >>> v_exact, _ = ev.exact({"stiffness": -1.0})
+    >>> abs(ev.screen({"stiffness": -1.0}) / v_exact - 1) < 1e-6
+    True
+    """
+
+    def __init__(self, flt, *, start: float | None = None, screen_points: int = 241,
+                 screen_stop: float | None = None):
+        self.flt = flt
+        self.names = [n for n in flt.parameters if n != flt.flight]
+        p = flt.parameters[flt.flight]
+        self.start = p.lower if start is None else float(start)
+        if not np.isfinite(self.start):
+            raise ValueError(f"start must be finite, got {start!r}")
+        if int(screen_points) < 2:
+            raise ValueError(f"screen_points must be >= 2, got {screen_points!r}")
+        self.screen_points = int(screen_points)
+        top = max(p.upper, self.start)
+        self.upper = top
+        self.screen_stop = (self.start + 4.0 * (top - self.start) if screen_stop is None
+                            else float(screen_stop))
+        self._exact = {}
+        self._screen = {}
+        self._physical = {}
+        self.n_exact = 0
+        self.n_screen = 0
+        self.time_s = {"exact": 0.0, "screen": 0.0}
+
+    def _x(self, x):
+        if isinstance(x, dict):
+            unknown = sorted(set(x) - set(self.names))
+            if unknown:
+                raise KeyError(f"unknown structural parameter(s) {unknown}; known: {self.names}")
+            x = [float(x.get(n, 0.0)) for n in self.names]
+        x = np.asarray(x, dtype=float).ravel()
+        if x.shape != (len(self.names),):
+            raise ValueError(f"expected {len(self.names)} normalised values ({self.names}), got {x.shape}")
+        return x
+
+    def key(self, x) -> tuple:
+        """Cache key of a normalised parameter set (array in ``names`` order or dict)."""
+        return tuple(np.round(self._x(x), 12).tolist())
+
+    def physical(self, x) -> dict:
+        """Physical values of the structural parameters of a normalised set."""
+        k = self.key(x)
+        if k not in self._physical:
+            ph = self.flt.physical(dict(zip(self.names, k)))
+            self._physical[k] = {n: ph[n] for n in self.names}
+        return self._physical[k]
+
+    def has_exact(self, x) -> bool:
+        return self.key(x) in self._exact
+
+    def exact(self, x):
+        """``(value, MarginPoint or None)`` by the exact LFT crossing (``start`` if unstable at
+        ``start``, ``inf`` if no crossing)."""
+        k = self.key(x)
+        if k not in self._exact:
+            t0 = time.perf_counter()
+            self._exact[k] = _flutter_value(self.flt, dict(zip(self.names, self._x(x))), self.start)
+            self.n_exact += 1
+            self.time_s["exact"] += time.perf_counter() - t0
+        return self._exact[k]
+
+    def screen(self, x) -> float:
+        """p-method value of the direct model (``inf``: stable up to ``screen_stop``)."""
+        k = self.key(x)
+        if k not in self._screen:
+            t0 = time.perf_counter()
+            self._screen[k] = self._scan(self.physical(x))
+            self.n_screen += 1
+            self.time_s["screen"] += time.perf_counter() - t0
+        return self._screen[k]
+
+    def _scan(self, st):
+        lo, hi, stop = self.start, self.upper, self.screen_stop
+        n = self.screen_points
+        try:
+            if hi > lo:
+                pt = p_method_scan(self.flt, lo, hi, structural=st, n=n)
+                if pt is not None:
+                    return pt.value
+            if stop > hi:
+                step = (hi - lo) / (n - 1) if hi > lo else (stop - hi) / (n - 1)
+                m = int(np.ceil((stop - hi) / step)) + 1
+                pt = p_method_scan(self.flt, hi, stop, structural=st, n=max(m, 2))
+                if pt is not None:
+                    return pt.value
+        except ValueError:  # unstable at the scan start (only possible at ``start``)
+            return lo
+        return np.inf
+
+    def value(self, x) -> float:
+        """Best known value: exact if computed, else screened."""
+        k = self.key(x)
+        return self._exact[k][0] if k in self._exact else self.screen(x)
+
+
+def _could_beat(s, b, sign, stop, rtol=_SCREEN_RTOL):
+    """Can a point with screened value ``s`` have an exact value at least as extreme as ``b``?"""
+    if not np.isfinite(s):  # stable up to the scan end: exact value unknown, beyond ``stop``
+        return sign < 0 or not (b < stop)
+    if not np.isfinite(b):
+        return sign > 0  # lowest: anything finite beats inf; highest: nothing finite beats inf
+    return sign * s <= sign * b + rtol * abs(b)
+
+
+def _select_screened(ev, pts, sign):
+    """Best of ``pts`` by exact value, exact crossings only where the screen says they can matter."""
+    s = [ev.screen(x) for x in pts]
+    finite = [v for v in s if np.isfinite(v)]
+    b = (min if sign > 0 else max)(finite) if finite else np.inf
+    while True:
+        todo = [i for i, x in enumerate(pts)
+                if not ev.has_exact(x) and _could_beat(s[i], b, sign, ev.screen_stop)]
+        if not todo:
+            break
+        for i in todo:
+            ev.exact(pts[i])
+        done = [ev.exact(x)[0] for x in pts if ev.has_exact(x)]
+        b = min(done) if sign > 0 else max(done)
+    exact = [x for x in pts if ev.has_exact(x)]
+    return sorted(exact, key=lambda x: sign * ev.exact(x)[0])[0]
+
+
+def _search(ev, start, sign, max_evals, xtol, screen=True):
+    names = ev.names
+    touched = []
+
+    def touch(x):
+        k = ev.key(x)
+        if k not in touched:
+            touched.append(k)
+
+    def f(x):
+        touch(x)
+        return ev.exact(x)
+
+    m = len(names)
+    corners = [np.array(c, float) for c in itertools.product([-1.0, 1.0], repeat=m)] if m <= 10 else []
+    pts = corners + [np.zeros(m)]
+    for x in pts:
+        touch(x)
+    if screen:
+        best = _select_screened(ev, pts, sign).copy()
+    else:
+        best = sorted(pts, key=lambda x: sign * f(x)[0])[0].copy()
+    fb = f(best)[0]
+    h = 0.5
+    n_local = len(pts)
+    while h >= xtol and n_local < max_evals:
+        improved = False
+        for i in range(m):
+            for s in (1.0, -1.0):
+                y = best.copy()
+                y[i] = np.clip(y[i] + s * h, -1, 1)
+                if ev.key(y) not in touched:
+                    n_local += 1
+                fy = f(y)[0]
+                if sign * fy < sign * fb - 1e-12 * abs(fb) - 1e-15:
+                    best, fb, improved = y, fy, True
+        if not improved:
+            h /= 2
+    evals = [(ev.physical(k), ev.value(k)) for k in touched]
+    return best, f(best), evals
+
+
+def robust_flutter_margin(flt, *, side: str = "lowest", start: float | None = None,
+                          certify: bool = True, max_evals: int = 40, xtol: float = 1.0 / 64,
+                          mu_options: dict | None = None, screen: bool = True,
+                          evaluator: FlutterEvaluator | None = None) -> RobustFlutterMargin:
+    """Robust match-point flutter margin over the box of the structural parameters.
+
+    Parameters
+    ----------
+    flt : FlutterLFT
+        Flight block (e.g. Mach at a fixed altitude) plus at least one structural block.
+    side : {"lowest", "highest"}
+        Lowest flutter value over the box (the robust margin) or highest (other end of the range).
+    start : float, optional
+        Flight-parameter value the search starts from (default: the lower end of its range); the
+        model must be stable there for every admissible parameter set.
+    certify : bool
+        ``side="lowest"``: certify the lower bound (skewed D-G mu on one-sided flight intervals
+        from ``start`` towards the search value, :func:`mulft.real.skewed.certified_skewed_margin`).
+        ``side="highest"``: certify the upper bound (:func:`certify_unstable_everywhere` at
+        ``value (1 + eps)``, ``eps`` = 0.2 %, 0.5 %, 1 %, 2 %, 5 % until one succeeds, then two
+        bisection steps towards the last failure).
+    max_evals : int
+        Budget of parameter sets (corners, centre and pattern steps) in the worst-case search.
+    xtol : float
+        Final step (normalised units) of the pattern search (``> 0.5``: corners and centre only).
+    mu_options : dict, optional
+        Lowest side: passed to :func:`mulft.real.skewed.certified_skewed_margin` (``rtol``, ``n_grid``,
+        ``max_solves``, ...) except ``segments``, ``reach``, ``gap`` (chained segments, see
+        :func:`certify_stable_from`: e.g. ``segments=3, reach=0.95`` when one certificate up to the
+        search value stalls); ``method="boxes"`` certifies a fixed target ``value (1 - g)``
+        (``target_gaps``, default 0.2 %, 0.5 %, 0.8 %) with branch and bound on the structural box
+        (:func:`lft_builders.robust.certificates.certify_stable_box`; ``max_boxes``, ``max_solves``
+        (default 400), ``max_time``), the route for several real structural blocks (Goland wing,
+        store mass and stiffness). Highest side: ``max_boxes``, ``max_solves`` of
+        :func:`certify_unstable_everywhere`.
+    screen : bool
+        Rank the corners by the p-method on the direct model first and run the exact crossing
+        only where it can decide the extreme (see :class:`FlutterEvaluator`); ``False``: the exact
+        crossing on every corner. The pattern-search steps always use exact crossings.
+    evaluator : FlutterEvaluator, optional
+        Shared cache of evaluations (same ``flt`` and ``start``); see :func:`robust_flutter_range`.
+
+    Returns
+    -------
+    RobustFlutterMargin
+        ``evaluations`` lists every parameter set examined with its exact value, or its screened
+        (p-method) value where no exact crossing was needed.
+
+    Examples
+    --------
+    >>> from lft_builders.cases.registry import load_case
+    >>> from lft_builders.robust.lfts import mach_lft, stiffness_parameter
+    >>> c = load_case("typical-section")
+    >>> flt = mach_lft(c.modal, c.rfa(), mach=0.3, mach_range=(0.1, 0.6), altitude_m=0.0,
+    ...                structural=[stiffness_parameter(c.modal, percent=10)])
+    >>> r = robust_flutter_margin(flt, start=0.1, certify=False, xtol=0.75)
+    >>> r.worst_case, r.p_method_agrees
+    ({'stiffness': -10.0}, True)
+    """
+    t0 = time.perf_counter()
+    if side not in ("lowest", "highest"):
+        raise ValueError(f"side must be 'lowest' or 'highest', got {side!r}")
+    names = [n for n in flt.parameters if n != flt.flight]
+    if not names:
+        raise ValueError("the LFT has no structural parameters (use nominal_margin)")
+    p = flt.parameters[flt.flight]
+    start = p.lower if start is None else float(start)
+    if evaluator is None:
+        evaluator = FlutterEvaluator(flt, start=start)
+    elif evaluator.flt is not flt or evaluator.start != start:
+        raise ValueError("evaluator was built for another LFT or start value")
+    n0, s0 = evaluator.n_exact, evaluator.n_screen
+    sign = 1.0 if side == "lowest" else -1.0
+    x, (value, point), evals = _search(evaluator, start, sign, max_evals, xtol, screen=screen)
+    times = {"search": time.perf_counter() - t0}
+    wc_norm = dict(zip(names, x.tolist()))
+    wc = {n: flt.physical({n: xi})[n] for n, xi in wc_norm.items()}
+    pm = None
+    agrees = False
+    if point is not None:
+        hi = max(p.upper, point.value * 1.02)
+        pm = p_method_scan(flt, start, hi, structural=wc, n=120)
+    times["p_method"] = time.perf_counter() - t0 - times["search"]
+    lower, upper, certified, mu_log, msg = value, value, False, [], ""
+    if side == "lowest":
+        lower = start
+        if certify and np.isfinite(value) and value > start:
+            t1 = time.perf_counter()
+            try:
+                opts = {k: v for k, v in (mu_options or {}).items()
+                        if k != "max_boxes" or (mu_options or {}).get("method") == "boxes"}
+                if point is not None:
+                    opts.setdefault("critical_omega", point.omega_rad_s)
+                log, _ = certify_stable_from(flt, start, value, opts)
+                bound = None
+                for iv, res in log:
+                    end = p.center + p.radius * ((iv[0] - p.center) / p.radius + res.lower)
+                    mu_log.append({**res.to_dict(), "segment": iv, "certified_to": _jf(end)})
+                    if not (res.certified and res.lower > 0):
+                        msg = f"segment {iv} not certified ({res.message})"
+                        break
+                    # a frequency cover that needs round-off precision is not trusted
+                    if res.axis is None or not guarded_cover(res.axis.intervals):
+                        mu_log[-1]["guarded"] = False
+                        msg = f"certificate of segment {iv} rejected: its cover fails the guard band"
+                        break
+                    bound = end
+                if bound is not None:
+                    lower, certified = min(bound, value), True
+                    if msg:
+                        msg = f"certified up to {bound:.8g}; then {msg}"
+                else:
+                    msg = f"mu certification incomplete: {msg}; lower bound = start"
+            except Exception as exc:  # pragma: no cover - engine failure is reported, not hidden
+                msg = f"mu certification failed: {type(exc).__name__}: {exc}"
+            times["certify"] = time.perf_counter() - t1
+    else:
+        lower, upper = value, np.inf
+        msg = ("highest flutter value: lower bound reached by an admissible set (verified), "
+               "upper bound not certified")
+        if certify and point is not None and np.isfinite(value):
+            t1 = time.perf_counter()
+            try:
+                kw = {k: v for k, v in (mu_options or {}).items() if k in ("max_boxes", "max_solves")}
+                cert, log = _certify_highest(flt, value, **kw)
+                mu_log += [{k: (_jf(v) if isinstance(v, float) else v) for k, v in r_.items()}
+                           for r_ in log]
+                if cert is not None:
+                    upper, certified = cert["value"], True
+                    msg = (f"upper bound certified: every admissible set is unstable at "
+                           f"{flt.flight} = {upper:.8g} (D-G mu, no imaginary-axis eigenvalue over the "
+                           f"box, unstable centre), so each flutters at or below it")
+                else:
+                    msg += f" ({log[-1]['message'] if log else 'outside the LFT range'})"
+            except Exception as exc:  # pragma: no cover - engine failure is reported, not hidden
+                msg += f"; certification failed: {type(exc).__name__}: {exc}"
+            times["certify"] = time.perf_counter() - t1
+    if pm is not None and point is not None:
+        tol = max(upper / lower - 1 if side == "lowest" and lower > 0 else 0.0, 1e-6)
+        agrees = abs(pm.value / point.value - 1) <= tol
+    times["total"] = time.perf_counter() - t0
+    return RobustFlutterMargin(side, flt.flight, float(lower), float(upper), certified, wc, wc_norm,
+                               point, pm, bool(agrees), evals, mu_log, times, msg,
+                               evaluator.n_exact - n0, evaluator.n_screen - s0)
+
+
+def robust_flutter_range(flt, *, start: float | None = None, certify: bool = True, max_evals: int = 40,
+                         xtol: float = 1.0 / 64, xtol_highest: float | None = None,
+                         mu_options: dict | None = None, screen: bool = True,
+                         evaluator: FlutterEvaluator | None = None, certify_highest: bool = False):
+    """Lowest and highest robust flutter values over the structural box, sharing evaluations.
+
+    Equivalent to :func:`robust_flutter_margin` with ``side="lowest"`` and ``side="highest"``
+    (same arguments; ``xtol_highest`` defaults to ``xtol``; the highest side's upper bound is
+    certified only with ``certify_highest=True``), but the corner evaluations (screened and
+    exact) are computed once for both.
+
+    Returns
+    -------
+    (RobustFlutterMargin, RobustFlutterMargin)
+        ``(lowest, highest)``.
+
+    Examples
+    --------
+    >>> from lft_builders.cases.registry import load_case
+    >>> from lft_builders.robust.lfts import mach_lft, stiffness_parameter
+    >>> c = load_case("typical-section")
+    >>> flt = mach_lft(c.modal, c.rfa(), mach=0.3, mach_range=(0.1, 0.6), altitude_m=0.0,
+    ...                structural=[stiffness_parameter(c.modal, percent=10)])
+    >>> lo, hi = robust_flutter_range(flt, start=0.1, certify=False, xtol=0.75)
+    >>> lo.worst_case, hi.worst_case, lo.point.value < hi.point.value
+    ({'stiffness': -10.0}, {'stiffness': 10.0}, True)
+    """
+    p = flt.parameters[flt.flight]
+    start = p.lower if start is None else float(start)
+    ev = FlutterEvaluator(flt, start=start) if evaluator is None else evaluator
+    common = {"start": start, "max_evals": max_evals, "screen": screen, "evaluator": ev}
+    lowest = robust_flutter_margin(flt, side="lowest", certify=certify, xtol=xtol, mu_options=mu_options,
+                                   **common)
+    highest = robust_flutter_margin(flt, side="highest", certify=certify_highest, mu_options=mu_options,
+                                    xtol=xtol if xtol_highest is None else xtol_highest, **common)
+    return lowest, highest

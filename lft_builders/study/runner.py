@@ -1,0 +1,534 @@
+"""Robust flutter studies: Table-3 style robust bounds, flutter Mach vs fuel (Fig. 9), nominal tables.
+
+A study (:class:`lft_builders.study.spec.StudySpec`, usually from a TOML file) runs on one embedded
+case (:mod:`lft_builders.cases.registry`) at one altitude:
+
+* :func:`nominal_comparison` -- seed 000 Tables 1-2: flutter speed (TAS, KEAS) by p-k on the table
+  and by the p-method on the RFA at each selected aerodynamic Mach; the flutter dynamic pressure by
+  the p-method and by the dynamic-pressure LFT (exact and with the apparent mass frozen, seed
+  Eq. 30); the match-point flutter Mach by p-k (Mach iterated), by the p-method (Mach sweep) and by
+  the exact crossing of the Mach LFT.
+* :func:`robust_bounds` -- seed 000 Table 3: per state (fuel per tank for the heavy store) the
+  lowest and the highest match-point flutter Mach over the box of fuel (or generalised mass),
+  structural damping and stiffness, with the parameter values that produce them
+  (:func:`lft_builders.robust.margin.robust_flutter_margin` on a Mach LFT), each worst case confirmed
+  by the p-method at those values, and the check that the range contains the state's nominal
+  flutter Mach.
+* :func:`fuel_sweep` -- seed 000 Fig. 9 (heavy store): flutter Mach versus fuel from FFF to EEE by
+  the exact crossing of a fuel-mass LFT (one run per drain segment, modal basis fixed at the
+  segment's full end, as the seed's three runs) and by the p-method and p-k with each state's own
+  modes, side by side.
+
+:func:`run_study` runs all requested parts and returns a :class:`StudyResult` (``to_dict()``,
+``summary()``); :mod:`lft_builders.study.report` writes it to disk.
+The robust parts (:func:`robust_bounds`, :func:`fuel_sweep` and their results) are implemented in
+:mod:`lft_builders.study.parts` and re-exported here.
+
+Examples
+--------
+>>> from lft_builders.study.spec import parse_study
+>>> spec = parse_study({"study": {"case": "typical-section"}, "nominal": {"selected_machs": [0.3]}})
+>>> res = run_study(spec, parts=("nominal",))
+>>> round(res.nominal.speed_rows[0]["pk_tas_mps"], 1)
+108.5
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from lft_builders.study.spec import StudySpec, load_study
+from lft_builders.study.parts import (  # noqa: F401 - re-exported (public API of this module)
+    FuelSweepResult,
+    RobustRow,
+    _f,
+    _p_method_mach,
+    _perturbed_modal,
+    _progress,
+    _segment_basis,
+    _structural,
+    fuel_sweep,
+    robust_bounds,
+)
+
+__all__ = [
+    "StudyResult",
+    "NominalComparison",
+    "RobustRow",
+    "FuelSweepResult",
+    "run_study",
+    "nominal_comparison",
+    "robust_bounds",
+    "fuel_sweep",
+    "StudyContext",
+    "blas_thread_limit",
+]
+
+KNOT = 0.514444
+RHO0 = 1.225
+
+
+# ------------------------------------------------------------------------------ BLAS threads
+
+_BLAS_SET = (
+    "scipy_openblas_set_num_threads64_",
+    "scipy_openblas_set_num_threads",
+    "openblas_set_num_threads64_",
+    "openblas_set_num_threads",
+)
+_BLAS_GET = tuple(n.replace("_set_", "_get_") for n in _BLAS_SET)
+
+
+def _openblas_handles():
+    """``(get, set)`` function pairs of every OpenBLAS library loaded in this process (Linux)."""
+    import ctypes
+
+    try:
+        with open("/proc/self/maps") as fh:
+            paths = sorted({ln.split()[-1] for ln in fh if "openblas" in ln.lower() and "/" in ln})
+    except OSError:  # not Linux: nothing to do
+        return []
+    out = []
+    for path in paths:
+        try:
+            lib = ctypes.CDLL(path)
+        except OSError:
+            continue
+        get = next((getattr(lib, n) for n in _BLAS_GET if hasattr(lib, n)), None)
+        put = next((getattr(lib, n) for n in _BLAS_SET if hasattr(lib, n)), None)
+        if get is not None and put is not None:
+            get.restype = ctypes.c_int
+            out.append((get, put))
+    return out
+
+
+class blas_thread_limit:
+    """Context manager: limit the threads of the loaded OpenBLAS libraries (numpy's and scipy's).
+
+    A no-op for ``n=None``, or where no OpenBLAS library is found (other BLAS, other systems).
+    The previous thread counts are restored on exit. Not thread-safe (the setting is global).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> with blas_thread_limit(1):
+    ...     float(np.linalg.eigvals(np.diag([1.0, 2.0])).real.sum())
+    3.0
+    """
+
+    def __init__(self, n: int | None = 1):
+        self.n = n
+        self._saved = []
+
+    def __enter__(self):
+        if self.n is not None:
+            import numpy.linalg  # noqa: F401 - load the libraries before looking for them
+            import scipy.linalg  # noqa: F401
+
+            for get, put in _openblas_handles():
+                self._saved.append((put, int(get())))
+                put(int(self.n))
+        return self
+
+    def __exit__(self, *exc):
+        for put, n in reversed(self._saved):
+            put(n)
+        self._saved = []
+        return False
+
+
+# ------------------------------------------------------------------------------ states
+
+
+class StudyContext:
+    """Models, tables and RFAs of a study, built once per state (fuel per tank or ``None``)."""
+
+    def __init__(self, spec: StudySpec):
+        from lft_builders import atmosphere
+
+        self.spec = spec
+        self.rho = float(atmosphere.density_kgm3(spec.altitude_m))
+        self.a = float(atmosphere.speed_of_sound_mps(spec.altitude_m))
+        self._cases = {}
+
+    @property
+    def heavy(self) -> bool:
+        return self.spec.case == "heavy-store"
+
+    def case(self, fuel_lb=None):
+        from lft_builders.cases.registry import load_case
+
+        key = None if fuel_lb is None else float(fuel_lb)
+        if key not in self._cases:
+            opts = {"fuel_lb_per_tank": key, "aero": self.spec.aero} if self.heavy else {}
+            c = load_case(self.spec.case, **opts)
+            if self.spec.n_lags is not None:
+                c.rfa_options = {k: v for k, v in c.rfa_options.items() if k != "betas"}
+                c.rfa_options["n_lags"] = self.spec.n_lags
+            self._cases[key] = c
+        return self._cases[key]
+
+    def nominal_fuel(self):
+        if not self.heavy:
+            return None
+        if self.spec.nominal_fuel_lb is not None:
+            return self.spec.nominal_fuel_lb
+        from lft_builders.cases.heavy_store.model import NOMINAL_FUEL_LB
+
+        return NOMINAL_FUEL_LB
+
+    def mach_range(self, case):
+        if self.spec.mach_range is not None:
+            return self.spec.mach_range
+        m = case.table.mach
+        return float(m[0]), float(m[-1])
+
+    def mach_nominal(self, case):
+        if self.spec.mach_nominal is not None:
+            return self.spec.mach_nominal
+        lo, hi = self.mach_range(case)
+        return 0.5 * (lo + hi)
+
+    def mach_lft(self, case, structural=()):
+        from lft_builders.robust.lfts import mach_lft
+
+        if not case.has_mach:
+            raise ValueError(f"case {case.name!r} has no Mach axis: a match-point (Mach) study needs one")
+        return mach_lft(
+            case.modal,
+            case.rfa(),
+            mach=self.mach_nominal(case),
+            mach_range=self.mach_range(case),
+            altitude_m=self.spec.altitude_m,
+            order=self.spec.mach_order,
+            structural=structural,
+        )
+
+    def machs(self, case, n=41):
+        lo, hi = self.mach_range(case)
+        return np.linspace(lo, hi, n)
+
+
+def _fp_dict(fp):
+    return None if fp is None else fp.to_dict()
+
+
+# ------------------------------------------------------------------------------ nominal (Tables 1-2)
+
+
+@dataclass
+class NominalComparison:
+    """Seed 000 Tables 1-2 style comparison at the nominal state.
+
+    ``speed_rows``: per selected aerodynamic Mach, p-k and p-method flutter TAS [m/s] and KEAS [kt].
+    ``q_rows``: flutter dynamic pressure [Pa] at ``mach_nominal`` by the p-method and the
+    dynamic-pressure LFT (exact / frozen apparent mass). ``mach_rows``: match-point flutter Mach by
+    p-k (Mach iterated), the p-method Mach sweep and the Mach LFT crossing.
+    """
+
+    state: str
+    speed_rows: list
+    q_rows: list
+    mach_rows: list
+    pk_sweep: object = field(default=None, repr=False)
+    time_s: float = 0.0
+
+    def to_dict(self) -> dict:
+        return {
+            "state": self.state,
+            "speed_rows": self.speed_rows,
+            "q_rows": self.q_rows,
+            "mach_rows": self.mach_rows,
+            "time_s": self.time_s,
+            "vg_sweep": None
+            if self.pk_sweep is None
+            else {
+                "method": self.pk_sweep.method,
+                "mach": [_f(x) for x in self.pk_sweep.mach],
+                "mode_names": list(self.pk_sweep.mode_names),
+                "damping_g": [[_f(x) for x in r] for r in self.pk_sweep.damping_g],
+                "frequency_hz": [[_f(x) for x in r] for r in self.pk_sweep.frequency_hz],
+            },
+        }
+
+
+def nominal_comparison(ctx: StudyContext, *, lft: bool = True) -> NominalComparison:
+    """Tables 1-2 style comparison at the nominal state (see :class:`NominalComparison`)."""
+    from lft_builders.flutter.solvers import match_point, p_method, pk_method
+    from lft_builders.robust.lfts import dynamic_pressure_lft
+    from lft_builders.robust.nominal import nominal_margin
+
+    t0 = time.perf_counter()
+    case = ctx.case(ctx.nominal_fuel())
+    rfa = case.rfa()
+    sel = ctx.spec.selected_machs or ([ctx.mach_nominal(case)] if case.has_mach else [case.mach])
+    speed_rows, p_at = [], {}
+    for ms in sel:
+        tab = case.table.at_mach(ms) if case.table.mach.size > 1 else case.table
+        r = rfa.at_mach(ms) if rfa.coefficients.shape[0] > 1 else rfa
+        pk = pk_method(case.modal, tab, case.speeds_mps, rho_kgm3=ctx.rho, mach=ms)
+        pp = p_method(case.modal, r, case.speeds_mps, rho_kgm3=ctx.rho, mach=ms)
+        p_at[ms] = (pp.flutter, r)
+        row = {"selected_mach": _f(ms)}
+        for nm, res in (("pk", pk), ("p", pp)):
+            fp = res.flutter
+            row[f"{nm}_tas_mps"] = None if fp is None else fp.speed_mps
+            row[f"{nm}_keas"] = None if fp is None else fp.eas_mps / KNOT
+            row[f"{nm}_frequency_hz"] = None if fp is None else fp.frequency_hz
+            row[f"{nm}_mode"] = None if fp is None else fp.mode_name
+        a, b = row["pk_tas_mps"], row["p_tas_mps"]
+        row["difference_percent"] = None if a is None or b is None else 100 * (b / a - 1)
+        speed_rows.append(row)
+    q_rows = []
+    ms0 = sel[0]
+    fp0, r0 = p_at[ms0]
+    if fp0 is not None:
+        q_rows.append(
+            {
+                "method": "p-method (RFA)",
+                "q_pa": fp0.q_pa,
+                "speed_mps": fp0.speed_mps,
+                "selected_mach": _f(ms0),
+                "frequency_hz": fp0.frequency_hz,
+            }
+        )
+        if lft:
+            for frozen in (False, True):
+                flt = dynamic_pressure_lft(
+                    case.modal,
+                    r0,
+                    speed_mps=fp0.speed_mps,
+                    q_pa=0.5 * fp0.q_pa,
+                    q_range_pa=(0.05 * fp0.q_pa, 2.0 * fp0.q_pa),
+                    mach=ms0,
+                    frozen_apparent_mass=frozen,
+                )
+                m = nominal_margin(flt)
+                pt = m.point
+                q_rows.append(
+                    {
+                        "method": "q-LFT, apparent mass frozen (seed Eq. 30, dq = 0)"
+                        if frozen
+                        else "q-LFT, exact (dq in the apparent mass)",
+                        "q_pa": None if pt is None else pt.value,
+                        "speed_mps": fp0.speed_mps,
+                        "selected_mach": _f(ms0),
+                        "frequency_hz": None if pt is None else pt.frequency_hz,
+                        "verified": None if pt is None else pt.verified,
+                        "repetition": flt.repetition_after["q"],
+                        "time_s": m.time_s,
+                    }
+                )
+    mach_rows, pk_sweep = [], None
+    if case.has_mach:
+        machs = ctx.machs(case)
+        pk_sweep = pk_method(case.modal, case.table, machs=machs, altitude_m=ctx.spec.altitude_m)
+        mp = match_point(
+            case.modal,
+            case.table,
+            case.speeds_mps,
+            altitude_m=ctx.spec.altitude_m,
+            mach0=ctx.mach_nominal(case),
+        )
+        pm = p_method(case.modal, rfa, machs=machs, altitude_m=ctx.spec.altitude_m)
+        for nm, res in (
+            ("p-k, Mach iterated (match point)", mp),
+            ("p-k, Mach sweep", pk_sweep),
+            ("p-method, Mach sweep (RFA interpolated in Mach)", pm),
+        ):
+            fp = res.flutter
+            mach = None if fp is None else (fp.speed_mps / ctx.a)
+            mach_rows.append(
+                {
+                    "method": nm,
+                    "mach": mach,
+                    "keas": None if fp is None else fp.eas_mps / KNOT,
+                    "frequency_hz": None if fp is None else fp.frequency_hz,
+                    "mode": None if fp is None else fp.mode_name,
+                }
+            )
+        if lft:
+            flt = ctx.mach_lft(case)
+            lo = ctx.mach_range(case)[0]
+            m = nominal_margin(flt, start=lo)
+            pt = m.point
+            mach_rows.append(
+                {
+                    "method": f"Mach LFT, exact crossing (order-{flt.fit.order} Mach fit)",
+                    "mach": None if pt is None else pt.value,
+                    "keas": None if pt is None else pt.keas,
+                    "frequency_hz": None if pt is None else pt.frequency_hz,
+                    "mode": None if pt is None else pt.mode,
+                    "verified": None if pt is None else pt.verified,
+                    "repetition": flt.repetition_after["mach"],
+                    "fit_error": flt.fit.fit_error,
+                    "time_s": m.time_s,
+                }
+            )
+    state = "nominal" if not ctx.heavy else f"{ctx.nominal_fuel():g} lb/tank"
+    return NominalComparison(state, speed_rows, q_rows, mach_rows, pk_sweep, time.perf_counter() - t0)
+
+
+# ------------------------------------------------------------------------------ the whole study
+
+
+@dataclass
+class StudyResult:
+    """Everything a study produced (see :func:`run_study`)."""
+
+    spec: StudySpec
+    nominal: NominalComparison | None = None
+    robust: list | None = None
+    fuel_sweep: FuelSweepResult | None = None
+    mu_at_critical: dict | None = None
+    timings_s: dict = field(default_factory=dict)
+
+    @property
+    def table3(self) -> list[dict]:
+        return [c for r in (self.robust or []) for c in r.table3_columns()]
+
+    @property
+    def ok(self) -> bool:
+        """Every robust worst case confirmed and every robust range containing its nominal."""
+        return all(r.confirmed and r.contains_nominal for r in (self.robust or []))
+
+    def to_dict(self) -> dict:
+        import mulft
+
+        return {
+            "mulft_version": mulft.__version__,
+            "study": self.spec.to_dict(),
+            "nominal": None if self.nominal is None else self.nominal.to_dict(),
+            "robust": None if self.robust is None else [r.to_dict() for r in self.robust],
+            "table3": self.table3,
+            "fuel_sweep": None if self.fuel_sweep is None else self.fuel_sweep.to_dict(),
+            "mu_at_critical": self.mu_at_critical,
+            "checks": self.checks(),
+            "timings_s": dict(self.timings_s),
+        }
+
+    def checks(self) -> list[dict]:
+        out = []
+        for r in self.robust or []:
+            out.append(
+                {
+                    "state": r.state,
+                    "worst_cases_confirmed_by_p_method": r.confirmed,
+                    "range_contains_nominal": r.contains_nominal,
+                }
+            )
+        return out
+
+    def summary(self) -> str:
+        from lft_builders.study.report import summary_text
+
+        return summary_text(self)
+
+
+def _mu_at_critical(ctx, row) -> dict | None:
+    """mu (structural blocks) vs frequency with the Mach block closed at the lowest robust Mach."""
+    from mulft.real.crossing import close_blocks
+    from mulft.sweep import mu_sweep
+
+    case = ctx.case(row.fuel_lb)
+    structural, _ = _structural(ctx, case, row.fuel_lb)
+    flt = ctx.mach_lft(case, structural)
+    pt = row.lowest.point
+    if pt is None:
+        return None
+    p = flt.parameters[flt.flight]
+    # a hair below the critical Mach: the nominal-parameter system is stable, mu peaks near 1
+    mach = pt.value
+    s = flt.system
+    a, b, c, d, st = close_blocks(
+        s.a, s.b_w, s.c_z, s.d_zw, s.structure, {flt.flight: (mach - p.center) / p.radius}
+    )
+    w0 = pt.omega_rad_s
+    n = ctx.spec.robust.mu_points
+    omega = np.unique(np.concatenate([np.linspace(0.6 * w0, 1.4 * w0, n), [w0]]))
+    sw = mu_sweep((a, b, c, d, st), omega, progress=False, refine=False, lmi=False, tol=1e-2)
+    return {
+        "mach": float(mach),
+        "state": row.state,
+        "omega_rad_s": sw.omega.tolist(),
+        "frequency_hz": (sw.omega / (2 * np.pi)).tolist(),
+        "mu_upper": [_f(x) for x in sw.upper],
+        "mu_lower": [_f(x) for x in sw.lower],
+        "flutter_omega_rad_s": w0,
+    }
+
+
+def run_study(
+    spec,
+    *,
+    parts=("nominal", "robust", "fuel_sweep", "mu"),
+    progress: bool = False,
+    lft: bool = True,
+    blas_threads: int | None = 1,
+) -> StudyResult:
+    """Run a study (a :class:`StudySpec` or a path to a TOML study file).
+
+    Parameters
+    ----------
+    spec : StudySpec or str or Path
+    parts : sequence of {"nominal", "robust", "fuel_sweep", "mu"}
+        What to compute (parts the study does not request are skipped).
+    progress : bool
+        tqdm progress bars on the long loops.
+    lft : bool
+        Also the LFT-based numbers of the nominal table and the fuel sweep (False: classical only).
+    blas_threads : int or None
+        Threads of the OpenBLAS libraries while the study runs (restored afterwards; see
+        :func:`blas_thread_limit`). The study's matrices are small (tens to a few hundred rows),
+        where BLAS threads only add synchronisation: 1 (default) ran the heavy-store study's mu
+        sweep 5x faster on a loaded 2-core machine. None: leave the libraries alone.
+
+    Returns
+    -------
+    StudyResult
+    """
+    if not isinstance(spec, StudySpec):
+        spec = load_study(spec)
+    bad = sorted(set(parts) - {"nominal", "robust", "fuel_sweep", "mu"})
+    if bad:
+        raise ValueError(f"unknown study part(s) {bad}")
+    if blas_threads is not None and (not isinstance(blas_threads, (int, np.integer)) or blas_threads < 1):
+        raise ValueError(f"blas_threads must be None or an integer >= 1, got {blas_threads!r}")
+    with blas_thread_limit(blas_threads):
+        return _run_study(spec, parts, progress, lft)
+
+
+def _run_study(spec, parts, progress, lft):
+    ctx = StudyContext(spec)
+    out = StudyResult(spec)
+    t = {}
+    t0 = time.perf_counter()
+    ctx.case(ctx.nominal_fuel())
+    t["models"] = time.perf_counter() - t0
+    if "nominal" in parts:
+        t1 = time.perf_counter()
+        out.nominal = nominal_comparison(ctx, lft=lft)
+        t["nominal"] = time.perf_counter() - t1
+    if "robust" in parts and spec.robust is not None:
+        t1 = time.perf_counter()
+        out.robust = robust_bounds(ctx, progress=progress)
+        t["robust"] = time.perf_counter() - t1
+        if "mu" in parts and out.robust and spec.robust.mu_points > 0:
+            t1 = time.perf_counter()
+            try:
+                out.mu_at_critical = _mu_at_critical(
+                    ctx, min(out.robust, key=lambda r: r.lowest.point.value if r.lowest.point else np.inf)
+                )
+            except Exception as exc:  # the picture is optional; say why it is missing
+                out.mu_at_critical = {"error": f"{type(exc).__name__}: {exc}"}
+            t["mu"] = time.perf_counter() - t1
+    if "fuel_sweep" in parts and spec.fuel_sweep_lb:
+        t1 = time.perf_counter()
+        out.fuel_sweep = fuel_sweep(ctx, lft=lft, progress=progress)
+        t["fuel_sweep"] = time.perf_counter() - t1
+    t["total"] = time.perf_counter() - t0
+    out.timings_s = t
+    return out

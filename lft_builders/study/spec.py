@@ -1,0 +1,459 @@
+"""Study files (TOML): schema, units and validation, all checked BEFORE any computation.
+
+A study file describes one robust flutter study (:func:`lft_builders.study.runner.run_study`). Every
+value may be a plain number in the key's default unit, or a string ``"<number> <unit>"``; keys
+whose name ends in a unit (``altitude_m``, ``altitude_ft``) take plain numbers only. Unknown
+tables or keys, unknown or wrong-dimension units, wrong types and out-of-range values raise
+:class:`StudyFileError` naming the table and key (``[robust] fuel_uncertainty: ...``).
+
+Schema (defaults in brackets)::
+
+    [study]
+    title = "..."                  # free text ["mulft study"]
+    case = "heavy-store"           # an embedded case (lft_builders.cases.registry) [required]
+    altitude = "0 ft"              # length (m, ft, km) [0 m]; or altitude_m / altitude_ft
+    aero = "auto"                  # heavy-store only: "auto" | "dlm" | "strip"
+
+    [model]
+    n_lags = 2                     # Roger lag terms [case default]
+    mach_order = 2                 # polynomial order of the Mach fit [2]
+    mach_range = [0.4, 0.9]        # Mach range of the Mach LFT [the case's table range]
+    mach_nominal = 0.6             # nominal Mach of the LFT (reported) [mid-range]
+
+    [nominal]                      # Tables 1-2 style comparison
+    fuel = "1500 lb"               # heavy-store: fuel per tank (mass: lb, kg) [case nominal]
+    selected_machs = [0.6, 0.7, 0.8]   # aerodynamic Mach of the p-k / p speed sweeps [[mach_nominal]]
+
+    [robust]                       # Table 3 style robust bounds
+    fuel = ["2000 lb", "1000 lb"]  # heavy-store: one Table-3 column pair per fuel state
+    fuel_uncertainty = "200 lb"    # +- fuel mass [0]
+    mass = "5 %"                   # other cases: +- generalised mass [0]
+    damping = [0.0, 0.03]          # structural damping g range (added) [none]
+    stiffness = "10 %"             # +- stiffness on all modes [none]
+    certify = false                # mu-certify the lower bound (slow) [false]
+    max_evals = 24                 # exact crossing evaluations per worst-case search [24]
+    search = "corners"             # "corners" (box corners + centre) | "pattern" (then refine) ["corners"]
+    mu_points = 15                 # frequencies of the mu plot at the critical Mach (0: no plot) [15]
+
+    [fuel_sweep]                   # Fig. 9 (heavy-store only)
+    fuel = [2600, 2200, 1800, 1500, 1300, 1000, 650, 300, 0]   # lb per tank
+
+Examples
+--------
+>>> spec = parse_study({"study": {"case": "typical-section"}, "robust": {"stiffness": "10 %"}})
+>>> spec.case, spec.robust.stiffness_percent, spec.altitude_m
+('typical-section', 10.0, 0.0)
+>>> parse_study({"study": {"case": "goland", "altitude": "3 parsec"}})
+Traceback (most recent call last):
+...
+lft_builders.study.spec.StudyFileError: [study] altitude: unknown unit 'parsec' (a length: m, ft, km)
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+__all__ = ["StudyFileError", "StudySpec", "RobustSpec", "load_study", "parse_study", "load_toml"]
+
+LB_PER_KG = 1 / 0.45359237
+FULL_FUEL_LB = 2600.0
+
+_UNITS = {
+    "length": ({"m": 1.0, "ft": 0.3048, "km": 1000.0}, "m"),
+    "mass": ({"lb": 1.0, "lbs": 1.0, "kg": LB_PER_KG}, "lb"),
+    "percent": ({"%": 1.0, "percent": 1.0}, "%"),
+    "damping": ({"g": 1.0, "": 1.0}, "g"),
+    "mach": ({"": 1.0}, ""),
+}
+_NUM = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(\S*)\s*$")
+
+
+class StudyFileError(ValueError):
+    """A study file is missing, not TOML, or has a bad table, key, unit or value."""
+
+
+@dataclass
+class RobustSpec:
+    """The ``[robust]`` table (Table-3 style rows)."""
+
+    fuel_lb: list = field(default_factory=list)
+    fuel_uncertainty_lb: float = 0.0
+    mass_percent: float = 0.0
+    damping: tuple | None = None
+    stiffness_percent: float = 0.0
+    certify: bool = False
+    max_evals: int = 24
+    search: str = "corners"
+    mu_points: int = 15
+
+    @property
+    def has_structural(self) -> bool:
+        return bool(self.fuel_uncertainty_lb or self.mass_percent or self.damping or self.stiffness_percent)
+
+    def to_dict(self) -> dict:
+        return {
+            "fuel_lb_per_tank": list(self.fuel_lb),
+            "fuel_uncertainty_lb": self.fuel_uncertainty_lb,
+            "mass_percent": self.mass_percent,
+            "damping_g": None if self.damping is None else list(self.damping),
+            "stiffness_percent": self.stiffness_percent,
+            "certify": self.certify,
+            "max_evals": self.max_evals,
+            "search": self.search,
+            "mu_points": self.mu_points,
+        }
+
+
+@dataclass
+class StudySpec:
+    """A validated study (see the module docstring for the schema); SI except fuel in lb per tank."""
+
+    case: str
+    title: str = "mulft study"
+    altitude_m: float = 0.0
+    aero: str = "auto"
+    n_lags: int | None = None
+    mach_order: int = 2
+    mach_range: tuple | None = None
+    mach_nominal: float | None = None
+    nominal_fuel_lb: float | None = None
+    selected_machs: list | None = None
+    robust: RobustSpec | None = None
+    fuel_sweep_lb: list | None = None
+    source: str = ""
+
+    def to_dict(self) -> dict:
+        return {
+            "case": self.case,
+            "title": self.title,
+            "altitude_m": self.altitude_m,
+            "aero": self.aero,
+            "n_lags": self.n_lags,
+            "mach_order": self.mach_order,
+            "mach_range": None if self.mach_range is None else list(self.mach_range),
+            "mach_nominal": self.mach_nominal,
+            "nominal_fuel_lb_per_tank": self.nominal_fuel_lb,
+            "selected_machs": self.selected_machs,
+            "robust": None if self.robust is None else self.robust.to_dict(),
+            "fuel_sweep_lb_per_tank": self.fuel_sweep_lb,
+            "source": self.source,
+        }
+
+
+# ------------------------------------------------------------------------------ TOML
+
+
+def load_toml(path) -> dict:
+    """Parse a TOML file with :mod:`tomllib` (Python >= 3.11) or ``tomli`` (3.10)."""
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # pragma: no cover - Python 3.10
+        try:
+            import tomli as tomllib
+        except ModuleNotFoundError:
+            raise StudyFileError(
+                "reading TOML on Python 3.10 needs the 'tomli' package (pip install tomli)"
+            ) from None
+    p = Path(path)
+    if not p.is_file():
+        raise StudyFileError(f"study file not found: {p}")
+    try:
+        with p.open("rb") as fh:
+            return tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise StudyFileError(f"{p.name}: not valid TOML: {exc}") from None
+
+
+def load_study(path) -> StudySpec:
+    """Load and validate a study file; raises :class:`StudyFileError` before any computation."""
+    data = load_toml(path)
+    try:
+        spec = parse_study(data)
+    except StudyFileError as exc:
+        raise StudyFileError(f"{Path(path).name}: {exc}") from None
+    spec.source = str(path)
+    return spec
+
+
+# ------------------------------------------------------------------------------ values
+
+
+def _where(table, key):
+    return f"[{table}] {key}"
+
+
+def _quantity(table, key, v, dim):
+    units, default = _UNITS[dim]
+    if isinstance(v, bool):
+        raise StudyFileError(f"{_where(table, key)}: expected a number, got a boolean")
+    if isinstance(v, (int, float)):
+        x = float(v)
+    elif isinstance(v, str):
+        m = _NUM.match(v)
+        if not m:
+            raise StudyFileError(f"{_where(table, key)}: cannot read {v!r} as '<number> <unit>'")
+        unit = m.group(2).strip()
+        if unit not in units:
+            names = ", ".join(u for u in units if u) or "none (dimensionless)"
+            raise StudyFileError(f"{_where(table, key)}: unknown unit {unit!r} (a {dim}: {names})")
+        x = float(m.group(1)) * units[unit]
+    else:
+        raise StudyFileError(
+            f"{_where(table, key)}: expected a number or a '<number> <unit>' string, got {type(v).__name__}"
+        )
+    if not math.isfinite(x):
+        raise StudyFileError(f"{_where(table, key)}: must be finite, got {v!r}")
+    return x
+
+
+def _plain(table, key, v, kind=float):
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise StudyFileError(
+            f"{_where(table, key)}: expected a plain number (the unit is in the key name), got {v!r}"
+        )
+    if kind is int:
+        if float(v) != int(v):
+            raise StudyFileError(f"{_where(table, key)}: expected an integer, got {v!r}")
+        return int(v)
+    if not math.isfinite(float(v)):
+        raise StudyFileError(f"{_where(table, key)}: must be finite, got {v!r}")
+    return float(v)
+
+
+def _list(table, key, v, dim, n=None):
+    if not isinstance(v, list):
+        v = [v]
+    if n is not None and len(v) != n:
+        raise StudyFileError(f"{_where(table, key)}: expected {n} values, got {len(v)}")
+    if not v:
+        raise StudyFileError(f"{_where(table, key)}: empty list")
+    return [_quantity(table, key, x, dim) for x in v]
+
+
+def _range_check(table, key, x, lo=None, hi=None, lo_open=False, what=""):
+    bad = (lo is not None and (x <= lo if lo_open else x < lo)) or (hi is not None and x > hi)
+    if bad:
+        rng = (
+            f"{'(' if lo_open else '['}{'-inf' if lo is None else f'{lo:g}'}, "
+            f"{'inf' if hi is None else f'{hi:g}'}]"
+        )
+        raise StudyFileError(f"{_where(table, key)}: {x:g}{what} is out of range {rng}")
+    return x
+
+
+def _check_keys(table, got, allowed):
+    unknown = sorted(set(got) - set(allowed))
+    if unknown:
+        raise StudyFileError(f"[{table}]: unknown key(s) {unknown}; allowed: {sorted(allowed)}")
+
+
+def _fuel(table, key, v):
+    x = _quantity(table, key, v, "mass")
+    return _range_check(table, key, x, 0.0, FULL_FUEL_LB, what=" lb/tank")
+
+
+# ------------------------------------------------------------------------------ schema
+
+
+_TABLES = {"study", "model", "nominal", "robust", "fuel_sweep"}
+
+
+def parse_study(data: dict) -> StudySpec:
+    """Validate a parsed study dictionary (see the module docstring) into a :class:`StudySpec`."""
+    from lft_builders.cases.registry import case_names
+
+    if not isinstance(data, dict):
+        raise StudyFileError("a study must be a TOML table")
+    unknown = sorted(set(data) - _TABLES)
+    if unknown:
+        raise StudyFileError(f"unknown table(s) {unknown}; allowed: {sorted(_TABLES)}")
+    for t, v in data.items():
+        if not isinstance(v, dict):
+            raise StudyFileError(f"[{t}] must be a table, got {type(v).__name__}")
+    st = data.get("study")
+    if st is None:
+        raise StudyFileError('missing table [study] (with at least case = "...")')
+    _check_keys("study", st, {"title", "case", "altitude", "altitude_m", "altitude_ft", "aero"})
+    if "case" not in st:
+        raise StudyFileError("[study] case: missing (one of " + ", ".join(case_names()) + ")")
+    case = st["case"]
+    if not isinstance(case, str) or case.strip().lower().replace("_", "-") not in case_names():
+        raise StudyFileError(f"[study] case: unknown case {case!r}; embedded cases are {case_names()}")
+    case = case.strip().lower().replace("_", "-")
+    heavy = case == "heavy-store"
+    spec = StudySpec(case=case)
+    if "title" in st:
+        if not isinstance(st["title"], str):
+            raise StudyFileError("[study] title: expected a string")
+        spec.title = st["title"]
+    alt_keys = [k for k in ("altitude", "altitude_m", "altitude_ft") if k in st]
+    if len(alt_keys) > 1:
+        raise StudyFileError(f"[study] {alt_keys[1]}: give only one of {alt_keys}")
+    if alt_keys:
+        k = alt_keys[0]
+        alt = (
+            _quantity("study", k, st[k], "length")
+            if k == "altitude"
+            else _plain("study", k, st[k]) * (0.3048 if k == "altitude_ft" else 1.0)
+        )
+        spec.altitude_m = _range_check("study", k, alt, -610.0, 20000.0, what=" m")
+    if "aero" in st:
+        if not heavy:
+            raise StudyFileError("[study] aero: only the heavy-store case has a choice of aerodynamics")
+        if st["aero"] not in ("auto", "dlm", "strip"):
+            raise StudyFileError(f"[study] aero: {st['aero']!r} is not one of 'auto', 'dlm', 'strip'")
+        spec.aero = st["aero"]
+
+    md = data.get("model", {})
+    _check_keys("model", md, {"n_lags", "mach_order", "mach_range", "mach_nominal"})
+    if "n_lags" in md:
+        spec.n_lags = int(_range_check("model", "n_lags", _plain("model", "n_lags", md["n_lags"], int), 1, 8))
+    if "mach_order" in md:
+        spec.mach_order = int(
+            _range_check("model", "mach_order", _plain("model", "mach_order", md["mach_order"], int), 1, 5)
+        )
+    if "mach_range" in md:
+        lo, hi = _list("model", "mach_range", md["mach_range"], "mach", n=2)
+        _range_check("model", "mach_range", lo, 0.0, 0.99, lo_open=True)
+        _range_check("model", "mach_range", hi, 0.0, 0.99, lo_open=True)
+        if not lo < hi:
+            raise StudyFileError(f"[model] mach_range: need low < high, got [{lo:g}, {hi:g}]")
+        spec.mach_range = (lo, hi)
+    if "mach_nominal" in md:
+        mn = _quantity("model", "mach_nominal", md["mach_nominal"], "mach")
+        spec.mach_nominal = _range_check("model", "mach_nominal", mn, 0.0, 0.99, lo_open=True)
+    if (
+        spec.mach_range
+        and spec.mach_nominal is not None
+        and not spec.mach_range[0] <= spec.mach_nominal <= spec.mach_range[1]
+    ):
+        raise StudyFileError(
+            f"[model] mach_nominal: {spec.mach_nominal:g} outside mach_range {list(spec.mach_range)}"
+        )
+
+    nm = data.get("nominal", {})
+    _check_keys("nominal", nm, {"fuel", "selected_machs"})
+    if "fuel" in nm:
+        if not heavy:
+            raise StudyFileError("[nominal] fuel: only the heavy-store case has a fuel state")
+        spec.nominal_fuel_lb = _fuel("nominal", "fuel", nm["fuel"])
+    if "selected_machs" in nm:
+        ms = _list("nominal", "selected_machs", nm["selected_machs"], "mach")
+        for m in ms:
+            _range_check("nominal", "selected_machs", m, 0.0, 0.99, lo_open=True)
+        spec.selected_machs = ms
+
+    rb = data.get("robust")
+    if rb is not None:
+        _check_keys(
+            "robust",
+            rb,
+            {
+                "fuel",
+                "fuel_uncertainty",
+                "mass",
+                "damping",
+                "stiffness",
+                "certify",
+                "max_evals",
+                "search",
+                "mu_points",
+            },
+        )
+        r = RobustSpec()
+        if not heavy:
+            for k in ("fuel", "fuel_uncertainty"):
+                if k in rb:
+                    raise StudyFileError(
+                        f'[robust] {k}: only the heavy-store case has a fuel state (use mass = "<p> %")'
+                    )
+        if "fuel" in rb:
+            r.fuel_lb = [
+                _fuel("robust", "fuel", v)
+                for v in (rb["fuel"] if isinstance(rb["fuel"], list) else [rb["fuel"]])
+            ]
+        if "fuel_uncertainty" in rb:
+            r.fuel_uncertainty_lb = _range_check(
+                "robust",
+                "fuel_uncertainty",
+                _quantity("robust", "fuel_uncertainty", rb["fuel_uncertainty"], "mass"),
+                0.0,
+                1300.0,
+                what=" lb",
+            )
+            for f in r.fuel_lb:
+                if f - r.fuel_uncertainty_lb < 0 or f + r.fuel_uncertainty_lb > FULL_FUEL_LB:
+                    raise StudyFileError(
+                        f"[robust] fuel_uncertainty: {f:g} +- {r.fuel_uncertainty_lb:g} lb "
+                        f"leaves [0, {FULL_FUEL_LB:g}] lb/tank"
+                    )
+        if "mass" in rb:
+            if heavy:
+                raise StudyFileError("[robust] mass: the heavy-store case takes fuel_uncertainty instead")
+            r.mass_percent = _range_check(
+                "robust", "mass", _quantity("robust", "mass", rb["mass"], "percent"), 0.0, 50.0, what=" %"
+            )
+        if "damping" in rb:
+            d = rb["damping"]
+            lo, hi = (
+                _list("robust", "damping", d, "damping", n=2)
+                if isinstance(d, list)
+                else (0.0, _quantity("robust", "damping", d, "damping"))
+            )
+            _range_check("robust", "damping", lo, -0.1, 0.5)
+            _range_check("robust", "damping", hi, -0.1, 0.5)
+            if not lo < hi:
+                raise StudyFileError(f"[robust] damping: need low < high, got [{lo:g}, {hi:g}]")
+            r.damping = (lo, hi)
+        if "stiffness" in rb:
+            r.stiffness_percent = _range_check(
+                "robust",
+                "stiffness",
+                _quantity("robust", "stiffness", rb["stiffness"], "percent"),
+                0.0,
+                50.0,
+                what=" %",
+            )
+        if "certify" in rb:
+            if not isinstance(rb["certify"], bool):
+                raise StudyFileError("[robust] certify: expected true or false")
+            r.certify = rb["certify"]
+        if "max_evals" in rb:
+            r.max_evals = int(
+                _range_check(
+                    "robust", "max_evals", _plain("robust", "max_evals", rb["max_evals"], int), 1, 500
+                )
+            )
+        if "mu_points" in rb:
+            r.mu_points = int(
+                _range_check(
+                    "robust", "mu_points", _plain("robust", "mu_points", rb["mu_points"], int), 0, 400
+                )
+            )
+        if "search" in rb:
+            if rb["search"] not in ("corners", "pattern"):
+                raise StudyFileError(f"[robust] search: {rb['search']!r} is not 'corners' or 'pattern'")
+            r.search = rb["search"]
+        if heavy and not r.fuel_lb:
+            raise StudyFileError("[robust] fuel: missing (the fuel states of the Table-3 rows)")
+        if not r.has_structural:
+            raise StudyFileError(
+                "[robust]: no uncertainty given (fuel_uncertainty, mass, damping, stiffness)"
+            )
+        spec.robust = r
+
+    fs = data.get("fuel_sweep")
+    if fs is not None:
+        _check_keys("fuel_sweep", fs, {"fuel"})
+        if not heavy:
+            raise StudyFileError("[fuel_sweep]: only the heavy-store case has a fuel state")
+        if "fuel" not in fs:
+            raise StudyFileError("[fuel_sweep] fuel: missing (list of fuel per tank)")
+        vals = fs["fuel"] if isinstance(fs["fuel"], list) else [fs["fuel"]]
+        if not vals:
+            raise StudyFileError("[fuel_sweep] fuel: empty list")
+        spec.fuel_sweep_lb = sorted({_fuel("fuel_sweep", "fuel", v) for v in vals}, reverse=True)
+    return spec

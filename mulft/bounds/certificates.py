@@ -1,0 +1,221 @@
+"""Independent numpy re-verification of mu bounds.
+
+Upper bound (DESIGN.md section 5): ``mu(M) <= beta`` whenever structured scalings exist with::
+
+    A := M^H D_c M + j (G M - M^H G^H),     beta^2 D_r - A  >= 0,   D_r > 0.
+
+:func:`certified_upper` computes, in float64, the smallest such ``beta`` for given scalings (the
+largest generalised eigenvalue of the pencil ``(A, D_r)``), inflates ``beta^2`` by the relative
+factor :data:`UPPER_INFLATION` (1e-9, i.e. about 5e-10 on beta; MATLAB ``mussv`` uses 5e-7 on
+beta) and confirms it by a Cholesky factorisation of ``beta^2 D_r - A``. If that factorisation
+fails the inflation is raised tenfold, up to 1e-5, before the certificate is refused. Bounds that
+an optimiser or SDP solver *claims* are never reported: only these recomputed values.
+
+Lower bound: a perturbation ``delta`` with the structure, such that ``I - M delta`` is singular to
+rounding (``sigma_min(I - M delta) <= LOWER_RTOL * (1 + ||M|| ||delta||)``), gives
+``mu(M) >= 1 / ||delta||`` (:func:`verify_lower`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mulft.blocks import BlockStructure
+from mulft.bounds.scalings import scaling_basis
+
+__all__ = ["verify_upper", "verify_lower", "certified_upper", "check_matrix", "UPPER_INFLATION"]
+
+#: relative inflation of the certified beta^2 (the reported upper bound is sqrt of it)
+UPPER_INFLATION = 1e-9
+#: relative tolerance on sigma_min(I - M delta) accepted as "singular"
+LOWER_RTOL = 1e-10
+
+
+def check_matrix(M, structure: BlockStructure) -> np.ndarray:
+    """Validate ``M`` against ``structure``; return it as a complex ndarray."""
+    if not isinstance(structure, BlockStructure):
+        raise TypeError(f"structure must be a BlockStructure, got {type(structure).__name__}")
+    if len(structure) == 0:
+        raise ValueError("structure has no blocks")
+    try:
+        M = np.asarray(M, dtype=complex)
+    except (TypeError, ValueError):
+        raise TypeError("M must be a numeric matrix") from None
+    want = structure.shape[::-1]
+    if M.ndim != 2 or M.shape != want:
+        raise ValueError(
+            f"M must have shape {want} (structure.shape reversed: Delta is {structure.shape}), "
+            f"got {M.shape}"
+        )
+    if not np.all(np.isfinite(M)):
+        raise ValueError("M contains NaN or inf")
+    return M
+
+
+def _split_d(D, basis):
+    if isinstance(D, (tuple, list)):
+        if len(D) != 2:
+            raise ValueError("D must be a matrix or a pair (D_r, D_c)")
+        D_r, D_c = (np.asarray(a, dtype=complex) for a in D)
+    else:
+        D_r = np.asarray(D, dtype=complex)
+        if basis.nw != basis.nz:
+            raise ValueError("non-square structure: pass D as a pair (D_r, D_c)")
+        D_c = D_r
+    if D_r.shape != (basis.nw, basis.nw) or D_c.shape != (basis.nz, basis.nz):
+        raise ValueError(
+            f"D_r must be {basis.nw}x{basis.nw} and D_c {basis.nz}x{basis.nz}, "
+            f"got {D_r.shape} and {D_c.shape}"
+        )
+    return D_r, D_c
+
+
+def _in_structure(D_r, D_c, G, basis, rtol=1e-10) -> bool:
+    """True when (D_r, D_c, G) lie in the scaling sets (up to relative rtol)."""
+    x = basis.project_d(D_r, D_c)
+    scale = max(np.abs(D_r).max(), np.abs(D_c).max(), 1e-300)
+    if np.abs(basis.D_r(x) - D_r).max() > rtol * scale or np.abs(basis.D_c(x) - D_c).max() > rtol * scale:
+        return False
+    if G is not None and np.any(G != 0):
+        y = basis.project_g(G)
+        gs = max(np.abs(G).max(), 1e-300)
+        if np.abs(basis.G(y) - G).max() > rtol * max(gs, scale):
+            return False
+    return True
+
+
+def _pencil(M, D_c, G):
+    A = M.conj().T @ D_c @ M
+    if G is not None:
+        GM = G @ M
+        A = A + 1j * (GM - GM.conj().T)
+    return 0.5 * (A + A.conj().T)
+
+
+def _chol_ok(X) -> bool:
+    try:
+        np.linalg.cholesky(0.5 * (X + X.conj().T))
+        return True
+    except np.linalg.LinAlgError:
+        return False
+
+
+def certified_upper(M, structure: BlockStructure, D_r, D_c=None, G=None, *, project: bool = True):
+    """The float64-certified upper bound of given scalings.
+
+    Parameters
+    ----------
+    M : ndarray (nz, nw)
+    structure : BlockStructure
+    D_r, D_c : ndarray
+        Scalings (``D_c`` defaults to ``D_r`` for square structures).
+    G : ndarray (nw, nz) or None
+    project : bool
+        Project the scalings onto the structure first (removes rounding off the blocks).
+
+    Returns
+    -------
+    beta : float
+        Certified bound (``inf`` when no certificate: D not positive definite, non-finite data).
+    (D_r, D_c, G) : the (projected) scalings that certify it.
+    """
+    basis = scaling_basis(structure)
+    D_c = D_r if D_c is None else D_c
+    D_r = np.asarray(D_r, dtype=complex)
+    D_c = np.asarray(D_c, dtype=complex)
+    if G is None:
+        G = np.zeros((basis.nw, basis.nz), dtype=complex)
+    G = np.asarray(G, dtype=complex)
+    if project:
+        x = basis.project_d(D_r, D_c)
+        D_r, D_c = basis.D_r(x), basis.D_c(x)
+        G = basis.G(basis.project_g(G))
+    scal = (D_r, D_c, G)
+    if not (np.all(np.isfinite(D_r)) and np.all(np.isfinite(D_c)) and np.all(np.isfinite(G))):
+        return np.inf, scal
+    if not np.any(M):
+        return 0.0, scal
+    A = _pencil(M, D_c, G)
+    B = 0.5 * (D_r + D_r.conj().T)
+    try:
+        L = np.linalg.cholesky(B)
+    except np.linalg.LinAlgError:
+        return np.inf, scal
+    Li = np.linalg.inv(L)  # not scipy's trsm: its threaded build stalls on a busy machine
+    C = Li @ A @ Li.conj().T
+    lam = float(np.linalg.eigvalsh(0.5 * (C + C.conj().T))[-1])
+    # absolute floor: rounding level of the pencil
+    floor = 64 * np.finfo(float).eps * (np.linalg.norm(C, 2) + 1e-300)
+    lam = max(lam, floor)
+    f = UPPER_INFLATION
+    while f <= 1e-5 * 1.0001:
+        b2 = lam * (1 + f)
+        if _chol_ok(b2 * B - A):
+            return float(np.sqrt(b2)), scal
+        f *= 10
+    return np.inf, scal
+
+
+def verify_upper(M, structure: BlockStructure, D, G, beta) -> bool:
+    """Check an upper-bound certificate independently: ``mu(M) <= beta``?
+
+    Checks that ``D`` (a matrix, or a pair ``(D_r, D_c)`` for non-square structures) and ``G`` lie
+    in the scaling sets of ``structure``, that ``D_r`` is positive definite, and that
+    ``beta^2 D_r - M^H D_c M - j (G M - M^H G^H)`` has a Cholesky factorisation.
+
+    Examples
+    --------
+    >>> from mulft.blocks import BlockStructure, ComplexFull
+    >>> s = BlockStructure([ComplexFull("f", 2, 2)])
+    >>> M = np.array([[2.0, 2.0], [-1.0, -1.0]])
+    >>> verify_upper(M, s, np.eye(2), None, 3.1623), verify_upper(M, s, np.eye(2), None, 3.16)
+    (True, False)
+    """
+    M = check_matrix(M, structure)
+    basis = scaling_basis(structure)
+    D_r, D_c = _split_d(D, basis)
+    if G is not None:
+        G = np.asarray(G, dtype=complex)
+        if G.shape != (basis.nw, basis.nz):
+            raise ValueError(f"G must be {basis.nw}x{basis.nz}, got {G.shape}")
+    beta = float(beta)
+    if not np.isfinite(beta) or beta < 0:
+        return False
+    if not _in_structure(D_r, D_c, G, basis):
+        return False
+    if not _chol_ok(D_r):
+        return False
+    A = _pencil(M, D_c, G)
+    return _chol_ok(beta**2 * D_r - A) if beta > 0 else not np.any(M)
+
+
+def verify_lower(M, structure: BlockStructure, delta, lower=None) -> bool:
+    """Check a lower-bound perturbation: structured, and ``I - M delta`` singular to rounding.
+
+    ``sigma_min(I - M delta) <= 1e-10 * (1 + ||M|| ||delta||)`` is accepted as singular. When
+    ``lower`` is given, also checks ``||delta|| = 1/lower`` (relative 1e-9).
+
+    Examples
+    --------
+    >>> from mulft.blocks import BlockStructure, ComplexScalar
+    >>> s = BlockStructure([ComplexScalar("a", 2)])
+    >>> M = np.array([[0.0, 1.0], [4.0, 0.0]])      # eigenvalues +-2
+    >>> verify_lower(M, s, 0.5 * np.eye(2), 2.0), verify_lower(M, s, 0.4 * np.eye(2))
+    (True, False)
+    """
+    M = check_matrix(M, structure)
+    delta = np.asarray(delta)
+    if delta.shape != structure.shape or not np.all(np.isfinite(delta)):
+        return False
+    if not structure.is_admissible(delta, radius=np.inf):
+        return False
+    nrm = float(np.max(structure.block_norms(delta)))
+    if nrm == 0:
+        return False
+    X = np.eye(M.shape[0]) - M @ delta
+    smin = np.linalg.svd(X, compute_uv=False)[-1]
+    if smin > LOWER_RTOL * (1 + np.linalg.norm(M, 2) * nrm):
+        return False
+    if lower is not None and abs(1.0 / nrm - float(lower)) > 1e-9 * float(lower):
+        return False
+    return True

@@ -1,0 +1,292 @@
+"""Scaling sets of the mixed-mu upper bound: the commutant D and the real-block G.
+
+For a structure with Delta of shape ``(nw, nz)`` the matrix seen by Delta, ``M``, is ``nz x nw``.
+The scalings are
+
+* ``D_r`` (``nw x nw``, Delta's row space) and ``D_c`` (``nz x nz``, Delta's column space) with
+  ``D_r Delta = Delta D_c`` for every admissible Delta: a full Hermitian positive definite
+  ``k x k`` block on every repeated scalar block (real or complex, ``D_r`` and ``D_c`` share it),
+  ``d_i I_rows`` / ``d_i I_cols`` on a full block (one positive number on both sides);
+* ``G`` (``nw x nz``, Delta's shape): a full Hermitian ``k x k`` block on every repeated *real*
+  scalar block, zero elsewhere.
+
+The upper-bound inequality is (DESIGN.md section 5)::
+
+    M^H D_c M + j (G M - M^H G^H) - beta^2 D_r <= 0     =>     mu(M) <= beta.
+
+For square structures ``D_r == D_c`` and ``G`` is square Hermitian, which is the form
+``M^H D M + j (G M - M^H G) - beta^2 D <= 0``.
+
+:class:`ScalingBasis` maps a real parameter vector ``x`` (D) and ``y`` (G) to these matrices. The
+basis of a Hermitian ``k x k`` block is ``e_i e_i^T`` (k entries), ``e_i e_j^T + e_j e_i^T`` and
+``j (e_i e_j^T - e_j e_i^T)`` for ``i < j``: ``k^2`` real numbers per block.
+
+:func:`osborne` is the block Osborne balancing (Frobenius norms of the blocks of M) that gives the
+"fast" D of AB13MD and MATLAB ``mussv``.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+from mulft.blocks import BlockStructure
+
+__all__ = ["ScalingBasis", "scaling_basis", "osborne", "blas_threads"]
+
+
+def _herm_basis(k: int) -> np.ndarray:
+    """Basis of k x k Hermitian matrices, shape (k*k, k, k), orthogonal in the Frobenius product."""
+    out = np.zeros((k * k, k, k), dtype=complex)
+    p = 0
+    for i in range(k):
+        out[p, i, i] = 1.0
+        p += 1
+    for i in range(k):
+        for j in range(i + 1, k):
+            out[p, i, j] = out[p, j, i] = 1.0
+            p += 1
+            out[p, i, j] = 1j
+            out[p, j, i] = -1j
+            p += 1
+    return out
+
+
+class ScalingBasis:
+    """Linear parametrisation of the D and G scalings of one block structure.
+
+    Parameters
+    ----------
+    structure : BlockStructure
+
+    Attributes
+    ----------
+    n_d, n_g : int
+        Number of real parameters of D and of G.
+    Er : ndarray, shape (n_d, nw, nw)
+        Basis matrices of ``D_r`` (one per D parameter).
+    Ec : ndarray, shape (n_d, nz, nz)
+        Basis matrices of ``D_c``.
+    EG : ndarray, shape (n_g, nw, nz)
+        Basis matrices of ``G``.
+    d_blocks : list of (block index, parameter slice)
+        Which D parameters belong to which block.
+    x_identity : ndarray
+        Parameters of ``D_r = I, D_c = I``.
+
+    Examples
+    --------
+    >>> from mulft.blocks import BlockStructure, RealScalar, ComplexFull
+    >>> b = ScalingBasis(BlockStructure([RealScalar("a", 2), ComplexFull("f", 1, 2)]))
+    >>> b.n_d, b.n_g
+    (5, 4)
+    """
+
+    def __init__(self, structure: BlockStructure):
+        if not isinstance(structure, BlockStructure):
+            raise TypeError(f"structure must be a BlockStructure, got {type(structure).__name__}")
+        self.structure = structure
+        nw, nz = structure.shape
+        self.nw, self.nz = nw, nz
+        er, ec, eg = [], [], []
+        self.d_blocks: list[tuple[int, slice]] = []
+        self.g_blocks: list[tuple[int, slice]] = []
+        for i, b in enumerate(structure.blocks):
+            rs, cs = structure.row_slice(i), structure.col_slice(i)
+            start = len(er)
+            if b.is_scalar:
+                hb = _herm_basis(b.rows)
+                for h in hb:
+                    r = np.zeros((nw, nw), dtype=complex)
+                    c = np.zeros((nz, nz), dtype=complex)
+                    r[rs, rs] = h
+                    c[cs, cs] = h
+                    er.append(r)
+                    ec.append(c)
+                if b.is_real:
+                    gstart = len(eg)
+                    for h in hb:
+                        g = np.zeros((nw, nz), dtype=complex)
+                        g[rs, cs] = h
+                        eg.append(g)
+                    self.g_blocks.append((i, slice(gstart, len(eg))))
+            else:
+                r = np.zeros((nw, nw), dtype=complex)
+                c = np.zeros((nz, nz), dtype=complex)
+                r[rs, rs] = np.eye(b.rows)
+                c[cs, cs] = np.eye(b.cols)
+                er.append(r)
+                ec.append(c)
+            self.d_blocks.append((i, slice(start, len(er))))
+        self.Er = np.array(er).reshape(-1, nw, nw)
+        self.Ec = np.array(ec).reshape(-1, nz, nz)
+        self.EG = np.array(eg, dtype=complex).reshape(-1, nw, nz)
+        self.n_d = self.Er.shape[0]
+        self.n_g = self.EG.shape[0]
+        # real/imaginary parts as sparse 2-D arrays (each basis matrix has at most two non-zeros):
+        # assembly and the adjoint (gradients) are then sparse products, O(n_params)
+        def flat(E):
+            import scipy.sparse as sp
+
+            E2 = E.reshape(E.shape[0], E.shape[1] * E.shape[2])
+            return sp.csr_matrix(E2.real), sp.csr_matrix(E2.imag)
+
+        self._er2, self._ec2, self._eg2 = flat(self.Er), flat(self.Ec), flat(self.EG)
+        self._er2t, self._ec2t, self._eg2t = (
+            tuple(a.T.tocsr() for a in e) for e in (self._er2, self._ec2, self._eg2))
+        self._er_norm2 = np.einsum("pij,pij->p", self.Er.conj(), self.Er).real
+        self._ec_norm2 = np.einsum("pij,pij->p", self.Ec.conj(), self.Ec).real
+        self._eg_norm2 = np.einsum("pij,pij->p", self.EG.conj(), self.EG).real
+        self.x_identity = self.project_d(np.eye(nw), np.eye(nz))
+        # diagonal-only parameters (one per scalar-block diagonal entry / full block)
+        self.is_diag_param = np.array(
+            [abs(self.Er[p].imag).max() == 0 and np.count_nonzero(self.Er[p]) == np.trace(self.Er[p]).real
+             for p in range(self.n_d)]
+        )
+
+    # --- assembly ----------------------------------------------------------------------
+    @staticmethod
+    def _comb(v, parts, shape):
+        v = np.asarray(v, float)
+        re_t, im_t = parts
+        return (re_t @ v + 1j * (im_t @ v)).reshape(shape)
+
+    def D_r(self, x) -> np.ndarray:
+        return self._comb(x, self._er2t, (self.nw, self.nw))
+
+    def D_c(self, x) -> np.ndarray:
+        return self._comb(x, self._ec2t, (self.nz, self.nz))
+
+    def G(self, y) -> np.ndarray:
+        if self.n_g == 0:
+            return np.zeros((self.nw, self.nz), dtype=complex)
+        return self._comb(y, self._eg2t, (self.nw, self.nz))
+
+    # --- projection onto the structure ----------------------------------------------------
+    def project_d(self, D_r, D_c=None) -> np.ndarray:
+        """Parameters of the structured (commutant) part of ``D_r`` / ``D_c`` (least squares)."""
+        D_r = np.asarray(D_r)
+        D_c = D_r if D_c is None else np.asarray(D_c)
+        if D_r.shape != (self.nw, self.nw) or D_c.shape != (self.nz, self.nz):
+            raise ValueError(
+                f"D_r must be {self.nw}x{self.nw} and D_c {self.nz}x{self.nz}, "
+                f"got {D_r.shape} and {D_c.shape}"
+            )
+        num = np.einsum("pij,ij->p", self.Er.conj(), D_r).real + np.einsum(
+            "pij,ij->p", self.Ec.conj(), D_c
+        ).real
+        return num / (self._er_norm2 + self._ec_norm2)
+
+    def project_g(self, G) -> np.ndarray:
+        G = np.asarray(G)
+        if G.shape != (self.nw, self.nz):
+            raise ValueError(f"G must be {self.nw}x{self.nz}, got {G.shape}")
+        if self.n_g == 0:
+            return np.zeros(0)
+        return np.einsum("pij,ij->p", self.EG.conj(), G).real / self._eg_norm2
+
+    def d_min_eig(self, x) -> float:
+        """Smallest eigenvalue over the diagonal blocks of D (positive definiteness check)."""
+        s = self.structure
+        D = self.D_r(x)
+        out = np.inf
+        for i, _ in self.d_blocks:
+            rs = s.row_slice(i)
+            out = min(out, float(np.linalg.eigvalsh(D[rs, rs])[0]))
+        return out
+
+    # --- helpers for congruence by block-diagonal commuting factors ---------------------
+    def block_sqrt(self, x, inverse: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """``(S_r, S_c)`` with ``S_r = D_r^{1/2}`` (or ``D_r^{-1/2}``), blockwise."""
+        s = self.structure
+        Dr, Dc = self.D_r(x), self.D_c(x)
+        Sr = np.zeros_like(Dr)
+        Sc = np.zeros_like(Dc)
+        p = -0.5 if inverse else 0.5
+        for i, b in enumerate(s.blocks):
+            rs, cs = s.row_slice(i), s.col_slice(i)
+            if b.is_scalar:
+                w, V = np.linalg.eigh(Dr[rs, rs])
+                w = np.maximum(w, 1e-300)
+                R = (V * w**p) @ V.conj().T
+                Sr[rs, rs] = R
+                Sc[cs, cs] = R
+            else:
+                d = Dr[rs, rs][0, 0].real
+                Sr[rs, rs] = np.eye(b.rows) * d**p
+                Sc[cs, cs] = np.eye(b.cols) * d**p
+        return Sr, Sc
+
+
+def blas_threads(n: int | None = 1):
+    """Context manager limiting BLAS threads to ``n`` while the mu stages run.
+
+    The stages are many small dense factorisations; on a busy multi-core machine multi-threaded
+    OpenBLAS makes them several times slower (scipy's L-BFGS-B and triangular solves stalled for
+    milliseconds per call on the shared 2-core VM). Uses ``threadpoolctl`` when installed (the
+    previous limits are restored on exit); a no-op when it is absent or ``n`` is None.
+
+    Examples
+    --------
+    >>> with blas_threads(1):
+    ...     pass
+    """
+    import contextlib
+
+    if n is None:
+        return contextlib.nullcontext()
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        return contextlib.nullcontext()
+    return threadpool_limits(limits=int(n), user_api="blas")
+
+
+@lru_cache(maxsize=64)
+def scaling_basis(structure: BlockStructure) -> ScalingBasis:
+    """Cached :class:`ScalingBasis` for a structure (structures are hashable)."""
+    return ScalingBasis(structure)
+
+
+def osborne(M, structure: BlockStructure, *, maxiter: int = 50, rtol: float = 1e-4) -> np.ndarray:
+    """Block Osborne balancing: positive ``d`` per block minimising ``||D_c^(1/2) M D_r^(-1/2)||_F``.
+
+    Returns one positive number per block (``D = diag(d_i I)``), normalised to geometric mean 1.
+    Block norms get a tiny relative floor so the balancing stays bounded for reducible M.
+
+    Examples
+    --------
+    >>> from mulft.blocks import BlockStructure, ComplexScalar
+    >>> s = BlockStructure([ComplexScalar("a"), ComplexScalar("b")])
+    >>> d = osborne(np.array([[1.0, 100.0], [1.0, 1.0]]), s)
+    >>> round(float(d[0] / d[1]), 6)   # sqrt(d_a/d_b) * 100 = sqrt(d_b/d_a) * 1
+    0.01
+    """
+    s = structure
+    nb = len(s)
+    B = np.empty((nb, nb))
+    for i in range(nb):
+        ci = s.col_slice(i)
+        for j in range(nb):
+            B[i, j] = np.sum(np.abs(M[ci, s.row_slice(j)]) ** 2)
+    floor = 1e-12 * max(B.max(), 1e-300)
+    B = B + floor
+    np.fill_diagonal(B, 0.0)
+    logd = np.zeros(nb)
+    # d_i multiplies block row i (z-space) and divides block column i (w-space); sqrt(d) scaling
+    for _ in range(maxiter):
+        change = 0.0
+        for k in range(nb):
+            d = np.exp(logd)
+            R = np.dot(B[k, :], 1.0 / d)  # row k: sum_j B_kj / d_j   (times d_k)
+            C = np.dot(B[:, k], d)  # column k: sum_i d_i B_ik   (divided by d_k)
+            if R <= 0 or C <= 0:
+                continue
+            new = 0.5 * (np.log(C) - np.log(R))
+            change = max(change, abs(new - logd[k]))
+            logd[k] = new
+        if change < rtol:
+            break
+    logd -= logd.mean()
+    return np.exp(logd)

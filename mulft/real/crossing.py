@@ -1,0 +1,449 @@
+"""Exact, grid-free imaginary-axis crossings for one repeated real parameter.
+
+For the uncertain state-space plant (see :class:`mulft.UncertainStateSpace`)
+
+    xdot = A x + Bw w,   z = Cz x + Dzw w,   w = Delta z,
+
+the closed-loop matrix is ``A(Delta) = A + Bw Delta (I - Dzw Delta)^-1 Cz``. Along a fixed real
+direction ``Delta = t * D0`` (one repeated real parameter is the case ``D0 = I``; a ray in the
+space of several real parameters is the general case) the loop is an LFT in the single real
+scalar ``t``. This module finds *every* real ``t`` at which an eigenvalue of ``A(t D0)`` lies on
+the imaginary axis, without any frequency grid:
+
+* ``kronecker`` (default for small models): with the descriptor form
+  ``E xi' = (F0 + t F1) xi``, ``xi = [x; w]``, ``E = diag(I, 0)``, two eigenvalues with
+  ``lambda_i + lambda_j = 0`` (a pair ``+-j omega``, or ``lambda = 0``) exist exactly when the
+  Kronecker sum ``F(t) (x) E + E (x) F(t)`` is singular. After deleting the rows and columns
+  that vanish identically (the ``w (x) w`` index pairs, which span the common kernel
+  ``ker E (x) ker E``) this is a *linear* generalised eigenvalue problem in ``t`` of size
+  ``nx^2 + 2 nx nw`` (``nx^2`` when ``Dzw D0 = 0``). Its real eigenvalues are the candidates.
+* ``p11`` (for large models): real eigenvalues of ``D0 M(j omega)`` are located by minimising
+  ``|Im lambda_i(omega)|`` from a dense frequency grid with Brent refinement (``t = 1/lambda``),
+  plus ``omega = 0``, and by a sign change of ``Im lambda_i`` along branches tracked between grid
+  points (catches branches sharper than the grid). In ``t_range`` the eigenvalues of ``A(t D0)``
+  are also tracked along ``t`` (sign change of each branch's real part, bisection): grid-free in
+  frequency, it misses only a stability window narrower than the ``t`` sampling. Outside
+  ``t_range`` this is a search, not a proof; the result says which method ran.
+
+Every candidate is *verified* by one eigenvalue solve of ``A(t D0)`` (an eigenvalue on the axis
+to a relative tolerance) after a few Newton steps on ``Re lambda(t)``; spurious roots (real pairs
+``lambda, -lambda``, ill-posed points) are removed. Ill-posedness ``det(I - t Dzw D0) = 0`` (a
+crossing "at infinite frequency") is reported as its own kind.
+
+Examples
+--------
+>>> import numpy as np
+>>> a = np.array([[0.0, 1.0], [-1.0, -0.2]])           # x'' + 0.2 x' + (1 + t) x = 0 ... with
+>>> b = np.array([[0.0], [1.0]]); c = np.array([[0.0, 0.5]])   # damping 0.2 - 0.5 t
+>>> res = real_crossings(a, b, c, np.zeros((1, 1)))
+>>> round(res.margin, 6), round(res.critical.omega, 6)
+(0.4, 1.0)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from mulft.real.crossing_search import (
+    _axis_eig,
+    _kron_candidates,
+    _p11_candidates,
+    _refine,
+    _scalar_a,
+    _t_sweep_candidates,
+    _transversal,
+)
+
+__all__ = [
+    "Crossing",
+    "CrossingResult",
+    "real_crossings",
+    "closed_loop_a",
+    "parameter_crossings",
+    "RaySearchResult",
+    "real_ray_search",
+]
+
+_KRON_MAX = 2500  # largest Kronecker pencil solved densely by default
+
+
+@dataclass
+class Crossing:
+    """One imaginary-axis crossing along ``Delta = t * D0``.
+
+    Attributes
+    ----------
+    t : float
+        Signed scale of the direction (normalised units).
+    omega : float
+        Frequency (rad/s) of the eigenvalue on the axis (``0`` divergence, ``inf`` ill-posed).
+    eigenvalue : complex
+        The verified eigenvalue of ``A(t D0)`` closest to the axis (nan for ill-posed points).
+    residual : float
+        ``|Re lambda| / max(|lambda|, scale)``, relative distance to the axis.
+    kind : str
+        ``"flutter"`` (omega > 0), ``"divergence"`` (omega = 0) or ``"illposed"``.
+    crosses : bool or None
+        True when the number of right-half-plane eigenvalues differs on the two sides of ``t``
+        (a transversal crossing), False for a touch, None when not checked.
+    """
+
+    t: float
+    omega: float
+    eigenvalue: complex
+    residual: float
+    kind: str
+    crosses: bool | None = None
+
+    def to_dict(self) -> dict:
+        return {
+            "t": float(self.t),
+            "omega_rad_s": _json_float(self.omega),
+            "eigenvalue": [_json_float(np.real(self.eigenvalue)), _json_float(np.imag(self.eigenvalue))],
+            "residual": _json_float(self.residual),
+            "kind": self.kind,
+            "crosses": self.crosses,
+        }
+
+
+@dataclass
+class CrossingResult:
+    """All verified crossings along a direction and the resulting margins.
+
+    Attributes
+    ----------
+    crossings : list of Crossing
+        Sorted by ``|t|``.
+    margin : float
+        Smallest ``|t|`` over all crossings (``inf`` when none); 0 if nominally unstable.
+    margin_positive, margin_negative : float
+        Smallest crossing with ``t > 0`` / ``|t|`` with ``t < 0`` (one-sided margins).
+    nominally_stable : bool
+    method : str
+        ``"kronecker"`` (exact up to eigen-solver accuracy) or ``"p11"`` (grid + Brent search).
+    n_candidates : int
+        Real candidate roots before verification.
+    """
+
+    crossings: list = field(default_factory=list)
+    margin: float = np.inf
+    margin_positive: float = np.inf
+    margin_negative: float = np.inf
+    nominally_stable: bool = True
+    method: str = "kronecker"
+    n_candidates: int = 0
+
+    @property
+    def critical(self) -> Crossing | None:
+        """The crossing with the smallest ``|t|`` (None when there is none)."""
+        return self.crossings[0] if self.crossings else None
+
+    def first(self, side: str = "both") -> Crossing | None:
+        """Smallest crossing on one side: ``"both"``, ``"positive"`` or ``"negative"``."""
+        if side not in ("both", "positive", "negative"):
+            raise ValueError(f"side must be 'both', 'positive' or 'negative', got {side!r}")
+        for c in self.crossings:
+            if side == "both" or (side == "positive") == (c.t > 0):
+                return c
+        return None
+
+    def to_dict(self) -> dict:
+        return {
+            "crossings": [c.to_dict() for c in self.crossings],
+            "margin": _json_float(self.margin),
+            "margin_positive": _json_float(self.margin_positive),
+            "margin_negative": _json_float(self.margin_negative),
+            "nominally_stable": bool(self.nominally_stable),
+            "method": self.method,
+            "n_candidates": int(self.n_candidates),
+        }
+
+
+def _json_float(x):
+    x = float(x)
+    if np.isnan(x):
+        return None
+    if np.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    return x
+
+
+def _as_2d(name, x, rows=None, cols=None):
+    x = np.asarray(x)
+    if x.ndim != 2:
+        raise ValueError(f"{name} must be a 2-D array, got shape {x.shape}")
+    if rows is not None and x.shape[0] != rows:
+        raise ValueError(f"{name} must have {rows} rows, got shape {x.shape}")
+    if cols is not None and x.shape[1] != cols:
+        raise ValueError(f"{name} must have {cols} columns, got shape {x.shape}")
+    if not np.all(np.isfinite(x)):
+        raise ValueError(f"{name} contains NaN or inf")
+    return x
+
+
+def _check_plant(a, b_w, c_z, d_zw):
+    a = _as_2d("A", a)
+    if a.shape[0] != a.shape[1]:
+        raise ValueError(f"A must be square, got shape {a.shape}")
+    nx = a.shape[0]
+    b_w = _as_2d("Bw", b_w, rows=nx)
+    c_z = _as_2d("Cz", c_z, cols=nx)
+    d_zw = _as_2d("Dzw", d_zw, rows=c_z.shape[0], cols=b_w.shape[1])
+    return a, b_w, c_z, d_zw
+
+
+def closed_loop_a(a, b_w, c_z, d_zw, delta) -> np.ndarray:
+    """``A + Bw Delta (I - Dzw Delta)^-1 Cz`` for a numeric Delta (shape ``(nw, nz)``).
+
+    Raises ValueError when ``I - Dzw Delta`` is singular (ill-posed loop).
+    """
+    a, b_w, c_z, d_zw = _check_plant(a, b_w, c_z, d_zw)
+    delta = np.asarray(delta)
+    if delta.shape != (b_w.shape[1], c_z.shape[0]):
+        raise ValueError(f"Delta must have shape {(b_w.shape[1], c_z.shape[0])}, got {delta.shape}")
+    nz = c_z.shape[0]
+    if nz == 0:
+        return a.astype(complex if np.iscomplexobj(delta) else float)
+    lhs = np.eye(nz) - d_zw @ delta
+    if np.linalg.cond(lhs) > 1e14:
+        raise ValueError("ill-posed loop: I - Dzw Delta is singular at this Delta")
+    return a + b_w @ delta @ np.linalg.solve(lhs, c_z)
+
+
+def plant_blocks(sys):
+    """``(A, Bw, Cz, Dzw, structure)`` of an uncertain state-space model.
+
+    ``sys`` is an :class:`mulft.UncertainStateSpace` (or any object with ``.a, .b_w, .c_z,
+    .d_zw, .structure``) or such a 5-tuple.
+    """
+    if isinstance(sys, tuple):
+        if len(sys) != 5:
+            raise ValueError("a plant tuple must be (A, Bw, Cz, Dzw, structure)")
+        a, b_w, c_z, d_zw, st = sys
+    else:
+        missing = [n for n in ("a", "b_w", "c_z", "d_zw", "structure") if not hasattr(sys, n)]
+        if missing:
+            raise TypeError(
+                f"expected an UncertainStateSpace-like object; {type(sys).__name__} lacks {missing}"
+            )
+        a, b_w, c_z, d_zw, st = sys.a, sys.b_w, sys.c_z, sys.d_zw, sys.structure
+    a, b_w, c_z, d_zw = _check_plant(a, b_w, c_z, d_zw)
+    if tuple(st.shape) != (b_w.shape[1], c_z.shape[0]):
+        raise ValueError(
+            f"structure shape {st.shape} does not match (nw, nz) = {(b_w.shape[1], c_z.shape[0])}"
+        )
+    return a, b_w, c_z, d_zw, st
+
+
+def close_blocks(a, b_w, c_z, d_zw, structure, values):
+    """Close the named blocks at numeric (normalised) values; the others stay open.
+
+    Returns ``(A', Bw', Cz', Dzw', structure')`` for the remaining blocks. Raises ValueError when
+    the partial loop is ill-posed.
+    """
+    from mulft.blocks import BlockStructure
+
+    st = structure
+    names = list(values)
+    if not names:
+        return a, b_w, c_z, d_zw, st
+    for n in names:
+        st.index(n)  # KeyError on unknown names
+    keep = [i for i, b in enumerate(st.blocks) if b.name not in values]
+    shut = [i for i, b in enumerate(st.blocks) if b.name in values]
+    w1 = np.concatenate([np.arange(st.row_offsets[i], st.row_offsets[i + 1]) for i in keep] or
+                        [np.zeros(0, int)]).astype(int)
+    z1 = np.concatenate([np.arange(st.col_offsets[i], st.col_offsets[i + 1]) for i in keep] or
+                        [np.zeros(0, int)]).astype(int)
+    w2 = np.concatenate([np.arange(st.row_offsets[i], st.row_offsets[i + 1]) for i in shut])
+    z2 = np.concatenate([np.arange(st.col_offsets[i], st.col_offsets[i + 1]) for i in shut])
+    sub = BlockStructure([st.blocks[i] for i in shut])
+    d2 = sub.delta({st.blocks[i].name: values[st.blocks[i].name] for i in shut})
+    lhs = np.eye(len(z2)) - d_zw[np.ix_(z2, w2)] @ d2
+    if np.linalg.cond(lhs) > 1e14:
+        raise ValueError(f"ill-posed loop when closing blocks {names} at the given values")
+    gain = d2 @ np.linalg.inv(lhs)
+    a2 = a + b_w[:, w2] @ gain @ c_z[z2]
+    b2 = b_w[:, w1] + b_w[:, w2] @ gain @ d_zw[np.ix_(z2, w1)]
+    c2 = c_z[z1] + d_zw[np.ix_(z1, w2)] @ gain @ c_z[z2]
+    dd = d_zw[np.ix_(z1, w1)] + d_zw[np.ix_(z1, w2)] @ gain @ d_zw[np.ix_(z2, w1)]
+    return a2, b2, c2, dd, BlockStructure([st.blocks[i] for i in keep])
+
+
+def scale_blocks(b_w, d_zw, structure, factors):
+    """Plant with block ``name``'s Delta scaled by ``factors[name]`` (columns of Bw, Dzw)."""
+    b_w = np.array(b_w, dtype=np.result_type(b_w, float), copy=True)
+    d_zw = np.array(d_zw, dtype=np.result_type(d_zw, float), copy=True)
+    for name, f in factors.items():
+        i = structure.index(name)
+        sl = structure.row_slice(i)
+        b_w[:, sl] *= f
+        d_zw[:, sl] *= f
+    return b_w, d_zw
+
+
+def real_crossings(a, b_w, c_z, d_zw, direction=None, *, method="auto", vtol=1e-6,
+                   check_crossing=True, t_range=(-2.0, 2.0)) -> CrossingResult:
+    """All real ``t`` for which ``A(t D0)`` has an eigenvalue on the imaginary axis.
+
+    Parameters
+    ----------
+    a, b_w, c_z, d_zw : array_like
+        Plant blocks: ``A`` (nx, nx), ``Bw`` (nx, nw), ``Cz`` (nz, nx), ``Dzw`` (nz, nw).
+    direction : array_like, optional
+        Real perturbation direction ``D0`` of shape ``(nw, nz)``; default identity (one repeated
+        real scalar ``w = t z``, needs ``nw == nz``).
+    method : {"auto", "kronecker", "p11"}
+        ``auto`` uses the Kronecker pencil when its size is at most 2500, else ``p11``.
+    vtol : float
+        Relative distance to the axis (``|Re lambda| / |lambda|``) accepted in verification.
+    check_crossing : bool
+        Also count right-half-plane eigenvalues on both sides of each root (``Crossing.crosses``).
+    t_range : (float, float)
+        ``p11`` only: interval of ``t`` in which the eigenvalues of ``A(t D0)`` are also tracked
+        along ``t`` (adaptive sampling, sign change of each branch's real part, bisection). There
+        a crossing is missed only if a branch crosses the axis twice between two final samples
+        (a stability window narrower than the ``t`` spacing, about ``(t_hi - t_lo) / 200`` before
+        refinement); outside it the result rests on the frequency search alone.
+
+    Returns
+    -------
+    CrossingResult
+        Verified crossings sorted by ``|t|`` and the margins (normalised units). A nominally
+        unstable ``A`` gives ``margin = 0`` and ``nominally_stable = False``.
+    """
+    a, b_w, c_z, d_zw = _check_plant(a, b_w, c_z, d_zw)
+    if np.iscomplexobj(a) or np.iscomplexobj(b_w) or np.iscomplexobj(c_z) or np.iscomplexobj(d_zw):
+        raise TypeError("real_crossings needs a real plant (A, Bw, Cz, Dzw)")
+    nw, nz = b_w.shape[1], c_z.shape[0]
+    if direction is None:
+        if nw != nz:
+            raise ValueError(f"a direction is needed when nw ({nw}) != nz ({nz})")
+        d0 = np.eye(nw)
+    else:
+        d0 = _as_2d("direction", direction, rows=nw, cols=nz)
+        if np.iscomplexobj(d0):
+            raise TypeError("direction must be real")
+    rows = np.flatnonzero(np.any(d0 != 0, axis=1))
+    b = b_w[:, rows]
+    c = d0[rows] @ c_z
+    d = d0[rows] @ d_zw[:, rows]
+    t_range = tuple(float(x) for x in np.ravel(t_range))
+    if len(t_range) != 2 or not all(np.isfinite(t_range)) or t_range[0] >= t_range[1]:
+        raise ValueError(f"t_range must be two finite floats (lo < hi), got {t_range}")
+    return _crossings_scalar(a, b, c, d, method=method, vtol=vtol, check_crossing=check_crossing,
+                             t_range=t_range)
+
+
+def _crossings_scalar(a, b, c, d, *, method="auto", vtol=1e-6, check_crossing=True,
+                      t_range=(-2.0, 2.0)):
+    nx, k = a.shape[0], d.shape[0]
+    res = CrossingResult()
+    ev0 = np.linalg.eigvals(a) if nx else np.zeros(0)
+    scale0 = max(np.linalg.norm(a, 1), 1.0) if nx else 1.0
+    if np.any(ev0.real >= -1e-12 * scale0):
+        res.nominally_stable = False
+        res.margin = res.margin_positive = res.margin_negative = 0.0
+    kron_size = nx * nx + (2 * nx * k if np.any(d) else 0)
+    if method == "auto":
+        method = "kronecker" if kron_size <= _KRON_MAX else "p11"
+    if method not in ("kronecker", "p11"):
+        raise ValueError(f"method must be 'auto', 'kronecker' or 'p11', got {method!r}")
+    res.method = method
+    if k == 0 or nx == 0:
+        cands, ncand = np.zeros(0), 0
+    elif method == "kronecker":
+        cands, ncand = _kron_candidates(a, b, c, d)
+    else:
+        cands, ncand = _p11_candidates(a, b, c, d)
+        c2, n2 = _t_sweep_candidates(a, b, c, d, *t_range)
+        cands, ncand = np.concatenate([cands, c2]), ncand + n2
+    res.n_candidates = ncand
+    found = []
+    for t in cands:
+        if t == 0 or not np.isfinite(t):
+            continue
+        t, _ = _refine(a, b, c, d, float(t))
+        try:
+            acl, _ = _scalar_a(a, b, c, d, t)
+        except np.linalg.LinAlgError:
+            continue
+        if not np.all(np.isfinite(acl)):
+            continue
+        _, lam, r = _axis_eig(acl)
+        if r > vtol:
+            continue
+        if k and np.linalg.cond(np.eye(k) - t * d) > 1e10:
+            continue  # next to an ill-posed point (reported separately below)
+        om = abs(lam.imag)
+        big = max(np.abs(np.linalg.eigvals(acl)).max(), 1.0)
+        kind = "divergence" if om <= 1e-9 * big else "flutter"
+        found.append(Crossing(float(t), 0.0 if kind == "divergence" else float(om), complex(lam),
+                              float(r), kind))
+    # ill-posedness: det(I - t d) = 0 at t = 1/real eigenvalue of d
+    if k and np.any(d):
+        for mu_ in np.linalg.eigvals(d):
+            if abs(mu_.imag) <= 1e-9 * abs(mu_) and abs(mu_) > 1e-12 * max(np.abs(d).max(), 1e-300):
+                found.append(Crossing(float(1 / mu_.real), np.inf, complex(np.nan, np.nan), 0.0, "illposed"))
+    found.sort(key=lambda cr: abs(cr.t))
+    uniq = []
+    for cr in found:
+        if uniq and abs(cr.t - uniq[-1].t) <= 1e-9 * abs(cr.t) and cr.kind == uniq[-1].kind:
+            continue
+        uniq.append(cr)
+    if check_crossing:
+        for cr in uniq:
+            if cr.kind == "illposed":
+                continue
+            cr.crosses = _transversal(a, b, c, d, cr.t, cr.eigenvalue)
+    res.crossings = uniq
+    if res.nominally_stable:
+        pos = [cr.t for cr in uniq if cr.t > 0]
+        neg = [-cr.t for cr in uniq if cr.t < 0]
+        res.margin_positive = min(pos) if pos else np.inf
+        res.margin_negative = min(neg) if neg else np.inf
+        res.margin = min(res.margin_positive, res.margin_negative)
+    return res
+
+
+def parameter_crossings(sys, block: str | None = None, *, fixed=None, method="auto",
+                        vtol=1e-6) -> CrossingResult:
+    """Exact crossings in one real block of an uncertain state-space model.
+
+    Parameters
+    ----------
+    sys : UncertainStateSpace
+        Any object with ``.structure`` and plant blocks ``.a, .b_w, .c_z, .d_zw``.
+    block : str, optional
+        Name of the real scalar block to vary (default: the only block).
+    fixed : dict, optional
+        Normalised values for the *other* blocks (default 0, i.e. nominal); they are closed into
+        the plant first.
+
+    Returns
+    -------
+    CrossingResult
+        ``t`` is the normalised value of ``block``.
+    """
+    a, b_w, c_z, d_zw, st = plant_blocks(sys)
+    if block is None:
+        if len(st) != 1:
+            raise ValueError(f"name the block to vary; structure has {st.names}")
+        block = st.names[0]
+    i = st.index(block)
+    if not st[i].is_real:
+        raise ValueError(f"block {block!r} is not a real scalar block")
+    others = {n: (fixed or {}).get(n, 0.0) for n in st.names if n != block}
+    unknown = sorted(set(fixed or {}) - set(st.names))
+    if unknown:
+        raise KeyError(f"unknown block name(s) {unknown}; structure has {st.names}")
+    a2, b2, c2, d2, st2 = close_blocks(a, b_w, c_z, d_zw, st, others)
+    return real_crossings(a2, b2, c2, d2, method=method, vtol=vtol)
+
+
+# The multi-parameter ray search lives in mulft.real.ray_search (which imports the crossing solver from
+# here); it is re-exported so that ``from mulft.real.crossing import real_ray_search`` keeps working.
+# This import must stay at the bottom: mulft.real.ray_search needs the names defined above.
+from mulft.real.ray_search import RaySearchResult, real_ray_search  # noqa: E402
