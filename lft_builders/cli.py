@@ -336,8 +336,15 @@ def _cmd_margin(args) -> int:
 def _cmd_study(args) -> int:
     from lft_builders.study.report import write_report
     from lft_builders.study.runner import run_study
-    from lft_builders.study.spec import load_study
+    from lft_builders.study.spec import load_study, load_toml
 
+    data = load_toml(args.file)
+    if "gust" in data:  # gust-response studies have their own runner
+        from lft_builders.gust.study import run_gust_study_cli
+
+        return run_gust_study_cli(data, args)
+    if args.out is None:
+        raise ValueError("--out DIR is required for this study")
     spec = load_study(args.file)  # validated before any computation
     res = run_study(spec, progress=_progress_enabled(args))
     files = write_report(res, args.out)
@@ -409,7 +416,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("study", help="run a study file: report.json, CSV tables, PNG plots")
     s.add_argument("file", help="study file (TOML), e.g. examples/heavy_store.toml")
-    s.add_argument("--out", required=True, help="output directory")
+    s.add_argument("--out", help="output directory (gust studies: default <file>_report)")
     common(s)
     s.set_defaults(func=_cmd_study)
 

@@ -16,12 +16,15 @@ with the published or independent reference numbers it is checked against:
 ``heavy-store``    Open surrogate of seed 000's F-16 heavy-store wing
                    (:mod:`lft_builders.cases.heavy_store.model`): 4 modes, DLM (panelaero) or strip theory
                    over Mach 0.4-0.9, sea level. Option ``fuel_lb_per_tank``.
+``launcher``       Open launch-vehicle surrogate (:mod:`lft_builders.cases.launcher`, not a published
+                   vehicle): 4 free-free elastic modes with frequency ratios 1, 3.58, 4.93, 5.17,
+                   first-order piston theory at Mach 2.15, rho = 0.284 kg/m^3; for gust studies.
 =================  ==========================================================================
 
 Examples
 --------
 >>> [c["name"] for c in embedded_cases()]
-['typical-section', 'goland', 'bah', 'heavy-store']
+['typical-section', 'goland', 'bah', 'heavy-store', 'launcher']
 >>> case = load_case("typical-section")
 >>> case.modal.n_modes, case.table.mach.tolist()
 (2, [0.1, 0.35, 0.6])
@@ -279,6 +282,20 @@ def _heavy_store(fuel_lb_per_tank=None, aero: str = "auto", **opts) -> CaseModel
     )
 
 
+def _launcher(**opts) -> CaseModel:
+    from lft_builders.cases.launcher import PUBLISHED_RATIOS, REFERENCE_CONDITION, Launcher
+
+    _no_options("launcher", opts)
+    lv = Launcher()
+    table, _ = lv.aero_tables(np.linspace(0.0, 4.0, 9))
+    return CaseModel("launcher", "open launcher surrogate (not the published vehicle), piston theory",
+                     lv.modal_model(), table, None, REFERENCE_CONDITION["rho_kgm3"],
+                     np.linspace(300.0, 1500.0, 25), None, REFERENCE_CONDITION["mach"],
+                     {"source": "frequency ratios of Mastroddi et al. (launch-vehicle gust study)",
+                      "frequency_ratios": list(PUBLISHED_RATIOS), **REFERENCE_CONDITION},
+                     {"betas": [], "drop_a2": True}, {}, lv)
+
+
 def _no_options(name, opts):
     if opts:
         raise KeyError(f"case {name!r} takes no option(s) {sorted(opts)}")
@@ -297,6 +314,7 @@ _CASES = {
         "open surrogate of seed 000's F-16 heavy-store wing, DLM Mach 0.4-0.9",
         ("fuel_lb_per_tank", "aero"),
     ),
+    "launcher": (_launcher, "open launcher surrogate, piston theory, Mach 2.15 (gust studies)", ()),
 }
 _ALIASES = {
     "typical_section": "typical-section",
