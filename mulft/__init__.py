@@ -7,7 +7,9 @@ stability margins. It knows nothing about aircraft (see ``lft_builders`` for tha
 
 from mulft._version import __version__  # noqa: F401
 from mulft.blocks import *  # noqa: F403
+from mulft.loop import IllPosedLFTError  # noqa: F401
 from mulft.lft import *  # noqa: F403
+from mulft.interconnect import *  # noqa: F403
 from mulft.parameters import *  # noqa: F403
 from mulft.reduction import *  # noqa: F403
 from mulft.statespace import *  # noqa: F403

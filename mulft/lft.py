@@ -23,8 +23,8 @@ Algebra
 or 1x1 LFTs, integer powers ``**`` (negative ones through :func:`inv`), :func:`hstack`,
 :func:`vstack`, :func:`block_diag`, :func:`inv`, :func:`feedback` and the Redheffer :func:`star`
 product. Blocks with the same name are the same uncertainty: they merge into one repeated block
-(kinds must agree; full complex blocks cannot be repeated). The algebra is implemented in
-:mod:`mulft.interconnect`; its functions are re-exported here.
+(kinds must agree; full complex blocks cannot be repeated). The kernels live in
+:mod:`mulft.lft_algebra`, the public functions in :mod:`mulft.interconnect`.
 
 Examples
 --------
@@ -48,82 +48,13 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from mulft import lft_algebra
 from mulft.blocks import BlockStructure
+from mulft.lft_values import normalised_values
+from mulft.loop import IllPosedLFTError, as_matrix, solve_loop
+from mulft.reduction import reduce
 
-__all__ = [
-    "LFT",
-    "IllPosedLFTError",
-    "as_lft",
-    "star",
-    "hstack",
-    "vstack",
-    "block_diag",
-    "inv",
-    "feedback",
-]
-
-#: relative singular-value threshold below which ``I - M11 Delta`` counts as singular
-ILL_POSED_RCOND = 1e-13
-#: tolerance on normalised values (|delta| <= 1 + this) before a value counts as outside
-RANGE_TOL = 1e-12
-
-
-class IllPosedLFTError(ValueError):
-    """``I - M11 Delta`` (or an interconnection loop ``I - F M22``) is singular."""
-
-
-# --------------------------------------------------------------------------------------------
-# helpers
-# --------------------------------------------------------------------------------------------
-def _as_matrix(x, what: str, shape: tuple[int, int] | None = None) -> np.ndarray:
-    """A finite 2-D float/complex array; scalars become 1x1; empty input takes ``shape``."""
-    if x is None:
-        if shape is None:
-            raise ValueError(f"{what} is required")
-        return np.zeros(shape)
-    a = np.asarray(x)
-    if a.dtype == object or not (np.issubdtype(a.dtype, np.number) or a.dtype == bool):
-        raise TypeError(f"{what} must be numeric, got dtype {a.dtype}")
-    a = a.astype(np.result_type(a.dtype, float), copy=True)
-    if a.size == 0 and shape is not None:
-        return np.zeros(shape, dtype=a.dtype)
-    if a.ndim == 0:
-        a = a.reshape(1, 1)
-    elif a.ndim != 2:
-        raise ValueError(
-            f"{what} must be a 2-D array (got shape {a.shape}); reshape 1-D data to (n, 1) or (1, n)"
-        )
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{what} contains NaN or inf")
-    if shape is not None and a.shape != tuple(shape):
-        raise ValueError(f"{what} must have shape {tuple(shape)}, got {a.shape}")
-    return a
-
-
-
-def _solve_loop(loop: np.ndarray, rhs: list, what: str) -> list:
-    """``loop^-1 @ r`` for each r, after a diagonal balancing of ``loop`` (a similarity, so it
-    changes neither singularity nor the result) to judge ill-posedness scale-free."""
-    import scipy.linalg
-
-    if loop.size == 0:
-        return [np.asarray(r) for r in rhs]
-    _, (scale, _) = scipy.linalg.matrix_balance(loop, permute=False, separate=True)
-    lb = loop / scale[:, None] * scale[None, :]
-    _check_invertible(lb, what)
-    lu = scipy.linalg.lu_factor(lb, check_finite=False)
-    return [scale[:, None] * scipy.linalg.lu_solve(lu, np.asarray(r) / scale[:, None],
-                                                    check_finite=False) for r in rhs]
-
-
-def _check_invertible(a: np.ndarray, what: str) -> None:
-    if a.size == 0:
-        return
-    sv = np.linalg.svd(a, compute_uv=False)
-    if not np.all(np.isfinite(sv)) or sv[-1] <= ILL_POSED_RCOND * max(sv[0], 1.0):
-        rc = sv[-1] / sv[0] if sv[0] > 0 else 0.0
-        raise IllPosedLFTError(f"{what} is singular (reciprocal condition {rc:.1e})")
-
+__all__ = ["LFT", "as_lft"]
 
 def as_lft(x) -> LFT:
     """Convert a number, 2-D array, :class:`mulft.Parameter` or LFT to an :class:`LFT`.
@@ -200,11 +131,11 @@ class LFT:
         if not isinstance(structure, BlockStructure):
             raise TypeError(f"structure must be a BlockStructure, got {type(structure).__name__}")
         nw, nz = structure.shape
-        M22 = _as_matrix(M22, "M22")
+        M22 = as_matrix(M22, "M22")
         n_out, n_in = M22.shape
-        self.M11 = _as_matrix(M11, f"M11 (nz x nw for structure {structure})", (nz, nw))
-        self.M12 = _as_matrix(M12, "M12 (nz x n_in)", (nz, n_in))
-        self.M21 = _as_matrix(M21, "M21 (n_out x nw)", (n_out, nw))
+        self.M11 = as_matrix(M11, f"M11 (nz x nw for structure {structure})", (nz, nw))
+        self.M12 = as_matrix(M12, "M12 (nz x n_in)", (nz, n_in))
+        self.M21 = as_matrix(M21, "M21 (n_out x nw)", (n_out, nw))
         self.M22 = M22
         self.structure = structure
         params = dict(parameters or {})
@@ -225,7 +156,7 @@ class LFT:
         >>> LFT.constant([[1.0, 2.0]]).shape
         (1, 2)
         """
-        A = _as_matrix(A, "constant matrix")
+        A = as_matrix(A, "constant matrix")
         return cls(None, None, None, A, BlockStructure())
 
     @classmethod
@@ -239,7 +170,7 @@ class LFT:
         >>> float(f.evaluate({"a": 0.3})[0, 0])
         0.3
         """
-        M = _as_matrix(M, "M")
+        M = as_matrix(M, "M")
         nw, nz = structure.shape
         if M.shape[0] < nz or M.shape[1] < nw:
             raise ValueError(f"M of shape {M.shape} is too small for Delta of shape {(nw, nz)}")
@@ -286,68 +217,6 @@ class LFT:
         return f"LFT(shape={self.shape}, delta_size={self.delta_size}, blocks=[{blocks}])"
 
     # --- evaluation -----------------------------------------------------------------------
-    def _normalised_values(self, values: Mapping, allow_outside: bool, default,
-                           partial: bool = False) -> dict:
-        from mulft.parameters import Parameter
-
-        if not isinstance(values, Mapping):
-            raise TypeError(f"values must be a dict name -> value, got {type(values).__name__}")
-        out: dict = {}
-        unknown = []
-        for key, v in values.items():
-            if isinstance(key, Parameter):
-                name = key.name
-                if name not in self.structure:
-                    unknown.append(name)
-                    continue
-                known = self._parameters.get(name)
-                if known is not None and known != key:
-                    raise ValueError(f"Parameter {key!r} differs from this LFT's {known!r}")
-                key.check(v, allow_outside=allow_outside)
-                v = key.normalised(float(v))
-            elif isinstance(key, str):
-                name = key
-                if name not in self.structure:
-                    unknown.append(name)
-                    continue
-            else:
-                raise TypeError(f"value keys must be block names or Parameters, got {key!r}")
-            if name in out:
-                raise ValueError(f"block {name!r} is given twice")
-            out[name] = v
-        if unknown:
-            raise KeyError(f"unknown block name(s) {sorted(unknown)}; this LFT has {self.names}")
-        missing = [] if partial else [n for n in self.names if n not in out]
-        if missing:
-            if default is None:
-                raise KeyError(
-                    f"no value given for block(s) {missing}; pass default=0 to hold them at "
-                    "Delta = 0 (range centre) or default='nominal'"
-                )
-            for n in missing:
-                b = self.structure[n]
-                if isinstance(default, str):
-                    if default != "nominal":
-                        raise ValueError(f"default must be a number or 'nominal', got {default!r}")
-                    p = self._parameters.get(n)
-                    out[n] = p.normalised(p.nominal) if p is not None else 0.0
-                else:
-                    out[n] = default if b.is_scalar else np.full((b.rows, b.cols), default)
-        for n, v in out.items():
-            b = self.structure[n]
-            m = b.matrix(v)  # validates shape, realness, finiteness
-            size = abs(complex(np.asarray(v).reshape(-1)[0])) if b.is_scalar else np.linalg.norm(m, 2)
-            if size > 1 + RANGE_TOL and not allow_outside:
-                p = self._parameters.get(n)
-                extra = ""
-                if p is not None:
-                    extra = f" (physical {p.physical(float(np.real(v))):.6g}, range {p.range})"
-                raise ValueError(
-                    f"value {v!r} for block {n!r} is outside the normalised unit ball{extra}; "
-                    "pass allow_outside=True to extrapolate"
-                )
-        return out
-
     def evaluate(self, values: Mapping, *, allow_outside: bool = False, default=None) -> np.ndarray:
         """Numeric value at NORMALISED block values.
 
@@ -384,7 +253,7 @@ class LFT:
         >>> float(f.evaluate({m: 3.0})[0, 0])
         9.0
         """
-        vals = self._normalised_values(values, allow_outside, default)
+        vals = normalised_values(self, values, allow_outside, default)
         try:
             return self._substitute(vals).M22
         except IllPosedLFTError as e:
@@ -428,7 +297,7 @@ class LFT:
         if d.size == 0:
             return self.M22.copy()
         loop = np.eye(self.M11.shape[0]) - self.M11 @ d
-        (X,) = _solve_loop(loop, [self.M12], "I - M11*Delta (ill-posed LFT)")
+        (X,) = solve_loop(loop, [self.M12], "I - M11*Delta (ill-posed LFT)")
         return self.M22 + self.M21 @ (d @ X)
 
     def substitute(self, values: Mapping, *, allow_outside: bool = False) -> LFT:
@@ -440,59 +309,12 @@ class LFT:
         >>> g.names, float(g.evaluate({"b": 1.0})[0, 0])
         (['b'], 0.5)
         """
-        vals = self._normalised_values(values, allow_outside, None, partial=True)
+        vals = normalised_values(self, values, allow_outside, None, partial=True)
         return self._substitute(vals)
 
     def _substitute(self, vals: dict) -> LFT:
         spec = {n: (v, 0.0) for n, v in vals.items()}
-        return self._affine(spec)
-
-    def _affine(self, spec: dict) -> LFT:
-        """Replace Delta_i -> C_i + r_i Delta_i' (r_i >= 0); r_i == 0 removes block i.
-
-        With ``w = C z + R_w w'``, ``z' = R_z z``:
-        M11' = R_z Y M11 R_w, M12' = R_z Y M12, M21' = M21 (I + C Y M11) R_w,
-        M22' = M22 + M21 C Y M12, Y = (I - M11 C)^-1.
-        """
-        s = self.structure
-        nw, nz = s.shape
-        dtype = np.result_type(self.M11.dtype, self.M12.dtype, self.M21.dtype, self.M22.dtype,
-                               *[np.asarray(c).dtype for c, _ in spec.values()])
-        C = np.zeros((nw, nz), dtype=dtype)
-        rw = np.ones(nw)
-        rz = np.ones(nz)
-        keep_w = np.ones(nw, dtype=bool)
-        keep_z = np.ones(nz, dtype=bool)
-        new_blocks = []
-        for i, b in enumerate(s.blocks):
-            if b.name not in spec:
-                new_blocks.append(b)
-                continue
-            c, r = spec[b.name]
-            C[s.row_slice(i), s.col_slice(i)] = b.matrix(c)
-            if r == 0:
-                keep_w[s.row_slice(i)] = False
-                keep_z[s.col_slice(i)] = False
-            else:
-                rw[s.row_slice(i)] = r
-                new_blocks.append(b)
-        if np.any(C):
-            loop = np.eye(nz) - self.M11 @ C
-            YM11, YM12 = _solve_loop(loop, [self.M11, self.M12], "I - M11*Delta (ill-posed LFT)")
-        else:
-            YM11, YM12 = self.M11, self.M12
-        n11 = (rz[:, None] * YM11 * rw[None, :])[np.ix_(keep_z, keep_w)]
-        n12 = (rz[:, None] * YM12)[keep_z]
-        n21 = ((self.M21 + self.M21 @ C @ YM11) * rw[None, :])[:, keep_w]
-        n22 = self.M22 + self.M21 @ (C @ YM12)
-        params = {}
-        for n, p in self._parameters.items():
-            if n not in spec:
-                params[n] = p
-            elif spec[n][1] != 0:
-                c, r = spec[n]
-                params[n] = p._reparametrised(float(np.real(c)), r)
-        return LFT(n11, n12, n21, n22, BlockStructure(new_blocks), params)
+        return lft_algebra.affine(self, spec)
 
     def scaled(self, factors: Mapping[str, float]) -> LFT:
         """Same function with ``Delta_i -> factor_i * Delta_i`` (``factor > 0``).
@@ -514,7 +336,7 @@ class LFT:
                 raise ValueError(f"scale factor for block {n!r} must be finite and > 0, got {f}")
             b = self.structure[n]
             spec[n] = (0.0 if b.is_scalar else np.zeros((b.rows, b.cols)), f)
-        return self._affine(spec)
+        return lft_algebra.affine(self, spec)
 
     def recentered(self, intervals: Mapping[str, tuple[float, float]]) -> LFT:
         """Restrict real blocks to normalised sub-intervals ``[lo, hi]`` of [-1, 1].
@@ -539,13 +361,11 @@ class LFT:
             if not (np.isfinite(lo) and np.isfinite(hi)) or not lo < hi:
                 raise ValueError(f"interval for {n!r} must satisfy lo < hi (finite), got {iv}")
             spec[n] = ((lo + hi) / 2, (hi - lo) / 2)
-        return self._affine(spec)
+        return lft_algebra.affine(self, spec)
 
     # --- structure operations ---------------------------------------------------------------
     def minimal(self, tol: float | None = None, **kwargs) -> LFT:
         """Reduced LFT with the same function (see :func:`mulft.reduce`)."""
-        from mulft.reduction import reduce
-
         return reduce(self, tol=tol, **kwargs)
 
     def __getitem__(self, key) -> LFT:
@@ -565,7 +385,7 @@ class LFT:
             raise ValueError("transpose of an LFT with full blocks changes Delta; not supported")
         return LFT(self.M11.T, self.M21.T, self.M12.T, self.M22.T, self.structure, self._parameters)
 
-    # --- arithmetic (the kernels live in mulft.interconnect) --------------------------------
+    # --- arithmetic (the kernels live in mulft.lft_algebra) ---------------------------------
     def __pos__(self):
         return self
 
@@ -576,9 +396,7 @@ class LFT:
         o = _coerce(other)
         if o is None:
             return NotImplemented
-        from mulft.interconnect import _add
-
-        return _add(self, o)
+        return lft_algebra.add(self, o)
 
     def __radd__(self, other):
         o = _coerce(other)
@@ -596,9 +414,7 @@ class LFT:
         o = _coerce(other)
         if o is None:
             return NotImplemented
-        from mulft.interconnect import _matmul
-
-        return _matmul(self, o)
+        return lft_algebra.matmul(self, o)
 
     def __rmatmul__(self, other):
         o = _coerce(other)
@@ -608,9 +424,7 @@ class LFT:
         o = _coerce(other)
         if o is None:
             return NotImplemented
-        from mulft.interconnect import _mul
-
-        return _mul(self, o)
+        return lft_algebra.mul(self, o)
 
     def __rmul__(self, other):
         o = _coerce(other)
@@ -622,27 +436,16 @@ class LFT:
             return NotImplemented
         if o.shape != (1, 1):
             raise TypeError(f"division by a non-scalar of shape {o.shape}; use inv() and '@'")
-        from mulft.interconnect import inv
-
-        return self * inv(o)
+        return self * lft_algebra.inverse(o)
 
     def __rtruediv__(self, other):
         o = _coerce(other)
         return NotImplemented if o is None else o.__truediv__(self)
 
     def __pow__(self, n):
-        from mulft.interconnect import _power
-
-        return _power(self, n)
+        return lft_algebra.power(self, n)
 
     def inv(self) -> LFT:
-        """Inverse function (see :func:`inv`)."""
-        from mulft.interconnect import inv
+        """Inverse function (see :func:`mulft.inv`)."""
+        return lft_algebra.inverse(self)
 
-        return inv(self)
-
-
-# The interconnection functions live in mulft.interconnect (which imports LFT from here); they are
-# re-exported so that ``from mulft.lft import hstack`` and ``mulft.hstack`` keep working. This import
-# must stay at the bottom: mulft.interconnect needs the names defined above.
-from mulft.interconnect import block_diag, feedback, hstack, inv, star, vstack  # noqa: E402

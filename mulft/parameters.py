@@ -30,7 +30,9 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from mulft.blocks import BlockStructure, RealScalar
-from mulft.lft import LFT, RANGE_TOL, as_lft, inv
+from mulft.interconnect import inv
+from mulft.lft import LFT, as_lft
+from mulft.loop import RANGE_TOL
 
 __all__ = ["Parameter", "polynomial_lft"]
 

@@ -35,7 +35,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mulft.blocks import BlockStructure
-from mulft.lft import LFT
 
 __all__ = ["reduce", "reduction_report", "ReductionReport"]
 
@@ -70,7 +69,7 @@ def _block_slices(s: BlockStructure):
     return [(s.row_slice(i), s.col_slice(i), b.is_scalar) for i, b in enumerate(s.blocks)]
 
 
-def _balance(lft: LFT, sweeps: int = 20) -> LFT:
+def _balance(lft, sweeps: int = 20):
     """Diagonal similarity on the scalar-block channels (Osborne, powers of 2, exact) so that
     every loop coordinate has comparable row norm of [M11, M12] and column norm of [M11; M21]."""
     s = lft.structure
@@ -103,7 +102,7 @@ def _balance(lft: LFT, sweeps: int = 20) -> LFT:
             changed = True
         if not changed:
             break
-    return LFT(M11, M12, M21, lft.M22, s, lft.parameters)
+    return type(lft)(M11, M12, M21, lft.M22, s, lft.parameters)
 
 
 def _subspaces(M11, Min, slices, tol, dual: bool, one_d: bool):
@@ -156,21 +155,21 @@ def _subspaces(M11, Min, slices, tol, dual: bool, one_d: bool):
             return bases
 
 
-def _realify(out: LFT, ref: LFT) -> LFT:
+def _realify(out, ref):
     """Drop round-off imaginary parts when the original was real."""
     if not any(np.iscomplexobj(m) for m in (ref.M11, ref.M12, ref.M21)):
-        return LFT(out.M11.real, out.M12.real, out.M21.real, out.M22, out.structure,
+        return type(out)(out.M11.real, out.M12.real, out.M21.real, out.M22, out.structure,
                    out.parameters)
     return out
 
 
-def _scale(lft: LFT) -> float:
+def _scale(lft) -> float:
     """2-norm of the loop part ``[[M11, M12], [M21, 0]]`` (M22 plays no role in the loops)."""
     m = np.block([[lft.M11, lft.M12], [lft.M21, np.zeros(lft.shape)]])
     return max(float(np.linalg.norm(m, 2)) if m.size else 0.0, 1e-300)
 
 
-def reduce(lft: LFT, tol: float | None = None, *, method: str = "nd", max_iter: int = 50) -> LFT:
+def reduce(lft, tol: float | None = None, *, method: str = "nd", max_iter: int = 50):
     """Remove uncontrollable/unobservable parts of the Delta loops (function unchanged).
 
     Parameters
@@ -199,7 +198,7 @@ def reduce(lft: LFT, tol: float | None = None, *, method: str = "nd", max_iter: 
     >>> f.multiplicities, reduce(f).multiplicities
     ({'a': 5}, {'a': 1})
     """
-    if not isinstance(lft, LFT):
+    if not (hasattr(lft, "M11") and hasattr(lft, "structure")):
         raise TypeError(f"reduce takes an LFT, got {type(lft).__name__}")
     if method not in ("nd", "1d"):
         raise ValueError(f"method must be 'nd' or '1d', got {method!r}")
@@ -222,7 +221,7 @@ def reduce(lft: LFT, tol: float | None = None, *, method: str = "nd", max_iter: 
     return cur
 
 
-def _project(lft: LFT, bases, slices) -> LFT:
+def _project(lft, bases, slices):
     nw, nz = lft.structure.shape
     dt = np.result_type(lft.M11.dtype, *[q.dtype for q in bases])
     blocks, Tw_cols, Tz_cols = [], [], []
@@ -247,7 +246,7 @@ def _project(lft: LFT, bases, slices) -> LFT:
     Tz = np.hstack(Tz_cols) if Tz_cols else np.zeros((nz, 0))
     names = {b.name for b in blocks}
     params = {n: p for n, p in lft.parameters.items() if n in names}
-    out = LFT(Tz.conj().T @ lft.M11 @ Tw, Tz.conj().T @ lft.M12, lft.M21 @ Tw, lft.M22,
+    out = type(lft)(Tz.conj().T @ lft.M11 @ Tw, Tz.conj().T @ lft.M12, lft.M21 @ Tw, lft.M22,
               BlockStructure(blocks), params)
     return _realify(out, lft)
 
@@ -266,7 +265,7 @@ class ReductionReport:
         Largest relative difference of the values at ``n_check`` random admissible points.
     """
 
-    lft: LFT
+    lft: object  # the reduced mulft.LFT
     delta_size_before: int
     delta_size_after: int
     multiplicities_before: dict = field(default_factory=dict)
@@ -283,7 +282,7 @@ class ReductionReport:
         }
 
 
-def reduction_report(lft: LFT, tol: float | None = None, *, method: str = "nd",
+def reduction_report(lft, tol: float | None = None, *, method: str = "nd",
                      n_check: int = 5, rng=0) -> ReductionReport:
     """Reduce and check: sizes before/after and the worst relative value change.
 

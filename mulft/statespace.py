@@ -34,7 +34,8 @@ from collections.abc import Mapping
 import numpy as np
 
 from mulft.blocks import BlockStructure
-from mulft.lft import LFT, as_lft, hstack, vstack
+from mulft.interconnect import hstack, vstack
+from mulft.lft import LFT, as_lft
 
 __all__ = ["UncertainStateSpace"]
 
