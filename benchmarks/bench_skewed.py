@@ -66,7 +66,7 @@ def build(fuel_lb: float, damping_lower: float):
 
 def least_damped(sys, mach_delta):
     """Largest real part (1/s) and its frequency over the corners of the structural box."""
-    from mulft.real.crossing import plant_blocks
+    from mulft.plant import plant_blocks
 
     a, b, c, d, st = plant_blocks(sys)
     others = [n for n in st.names if n != "mach"]

@@ -1,6 +1,6 @@
 """Delta block structures: repeated real scalars, repeated complex scalars, full complex blocks.
 
-Conventions (DESIGN.md section 4):
+Conventions (as in Zhou, Doyle & Glover, *Robust and Optimal Control*, 1996, Ch. 11):
 
 * A structure holds blocks ``Delta_i`` of size ``rows_i x cols_i``; the full perturbation is
   ``Delta = diag(Delta_1, ..., Delta_N)`` of size ``(sum rows) x (sum cols)``.
@@ -31,7 +31,15 @@ __all__ = ["Block", "RealScalar", "ComplexScalar", "ComplexFull", "BlockStructur
 
 @dataclass(frozen=True)
 class Block:
-    """One block of a Delta structure. Use the subclasses."""
+    """One block of a Delta structure. Use the subclasses.
+
+    Parameters
+    ----------
+    name : str
+        Block name (blocks of the same name are the same uncertainty).
+    rows, cols : int
+        Size of the block (``w`` rows, ``z`` columns).
+    """
 
     name: str
     rows: int
@@ -81,7 +89,15 @@ class Block:
 
 @dataclass(frozen=True, init=False)
 class RealScalar(Block):
-    """Repeated real scalar ``delta * I_size`` with ``delta`` in [-1, 1] (normalised)."""
+    """Repeated real scalar ``delta * I_size`` with ``delta`` in [-1, 1] (normalised).
+
+    Parameters
+    ----------
+    name : str
+        Block name.
+    size : int
+        Repetition (``delta * I_size``).
+    """
 
     kind = "real"
 
@@ -114,7 +130,15 @@ class RealScalar(Block):
 
 @dataclass(frozen=True, init=False)
 class ComplexScalar(Block):
-    """Repeated complex scalar ``delta * I_size`` with ``|delta| <= 1``."""
+    """Repeated complex scalar ``delta * I_size`` with ``|delta| <= 1``.
+
+    Parameters
+    ----------
+    name : str
+        Block name.
+    size : int
+        Repetition (``delta * I_size``).
+    """
 
     kind = "complex"
 
@@ -148,7 +172,17 @@ class ComplexScalar(Block):
 
 @dataclass(frozen=True, init=False)
 class ComplexFull(Block):
-    """Full complex block ``rows x cols`` with ``sigma_max <= 1``."""
+    """Full complex block ``rows x cols`` with ``sigma_max <= 1``.
+
+    Parameters
+    ----------
+    name : str
+        Block name.
+    rows : int
+        Rows (``w`` channels).
+    cols : int, optional
+        Columns (``z`` channels; default ``rows``).
+    """
 
     kind = "full"
 

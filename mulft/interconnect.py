@@ -4,7 +4,8 @@ Every operation here builds a new :class:`mulft.LFT` in the JOINT Delta of its o
 the same name are the same uncertainty: they merge into one repeated block (kinds must agree; full
 complex blocks cannot be repeated). The LFT operators ``+ - @ * / **`` (see :class:`mulft.LFT`)
 delegate to the kernels of :mod:`mulft.lft_algebra`; the public functions here are
-:func:`hstack`, :func:`vstack`, :func:`block_diag`, :func:`inv`, :func:`feedback` and the Redheffer :func:`star` product.
+:func:`hstack`, :func:`vstack`, :func:`block_diag`, :func:`inv`, :func:`feedback` and the
+Redheffer :func:`star` product.
 
 All of them take anything :func:`mulft.as_lft` accepts (numbers, 2-D arrays, Parameters, LFTs) and
 are exported at the package top level.
@@ -67,6 +68,11 @@ def hstack(items) -> LFT:
 
     >>> hstack([np.eye(2), np.zeros((2, 1))]).shape
     (2, 3)
+
+    Parameters
+    ----------
+    items : sequence
+        LFTs, Parameters, numbers or 2-D arrays with equal row counts.
     """
     parts = [as_lft(x) for x in items]
     if not parts:
@@ -85,6 +91,11 @@ def vstack(items) -> LFT:
 
     >>> vstack([np.eye(2), np.ones((1, 2))]).shape
     (3, 2)
+
+    Parameters
+    ----------
+    items : sequence
+        LFTs, Parameters, numbers or 2-D arrays with equal column counts.
     """
     parts = [as_lft(x) for x in items]
     if not parts:
@@ -102,6 +113,11 @@ def block_diag(*items) -> LFT:
 
     >>> block_diag(np.eye(2), 3.0).shape
     (3, 3)
+
+    Parameters
+    ----------
+    *items
+        LFTs, Parameters, numbers or 2-D arrays.
     """
     parts = [as_lft(x) for x in items]
     if not parts:
@@ -118,6 +134,15 @@ def feedback(P, K=None, sign: int = -1) -> LFT:
     >>> g = Parameter("g", 2.0, 1.0, 3.0)
     >>> round(float(feedback(g, 1.0).evaluate_physical({"g": 3.0})[0, 0]), 12)   # 3 / (1 + 3)
     0.75
+
+    Parameters
+    ----------
+    P : LFT, Parameter, number or 2-D array
+        The forward path.
+    K : LFT, number or 2-D array, optional
+        The feedback path (default identity).
+    sign : {-1, 1}
+        Negative (default) or positive feedback.
     """
     P = as_lft(P)
     n, m = P.shape
@@ -153,6 +178,15 @@ def star(upper, lower, n_y: int | None = None, n_u: int | None = None) -> LFT:
     >>> P = np.array([[1.0, 1.0], [1.0, 0.5]])
     >>> float(star(P, 1.0).M22[0, 0])      # 1 + 1*1*(1 - 0.5)^-1*1
     3.0
+
+    Parameters
+    ----------
+    upper, lower : LFT, Parameter, number or 2-D array
+        The two systems.
+    n_y : int, optional
+        Number of connected outputs of ``upper`` (inputs of ``lower``).
+    n_u : int, optional
+        Number of connected inputs of ``upper`` (outputs of ``lower``).
     """
     U, L = as_lft(upper), as_lft(lower)
     p, q = U.shape

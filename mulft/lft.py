@@ -61,6 +61,11 @@ def as_lft(x) -> LFT:
 
     >>> as_lft(3.0).shape
     (1, 1)
+
+    Parameters
+    ----------
+    x : LFT, Parameter, number or array_like
+        The value to convert.
     """
     if isinstance(x, LFT):
         return x

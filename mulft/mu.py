@@ -23,8 +23,8 @@ coordinate search as a fallback. Refinement stops when ``upper <= (1 + tol) lowe
 ``MuResult.info`` names the stages that produced each bound.
 
 Performance note: the stages are dominated by many small dense factorisations. On a busy
-multi-core machine a multi-threaded BLAS makes them many times slower (measured 7x for a 16x16
-problem on the shared 2-core VM); run with ``OPENBLAS_NUM_THREADS=1`` (or threadpoolctl) there.
+multi-core machine a multi-threaded BLAS makes them several times slower (timings in the
+project's ``docs/mu_benchmark.md``); run with ``OPENBLAS_NUM_THREADS=1`` (or threadpoolctl) there.
 """
 
 from __future__ import annotations
@@ -41,21 +41,13 @@ from mulft.bounds.lower import exact_lower, power_iteration, real_coordinate_sea
 from mulft.bounds.lower_local import local_lower_polish
 from mulft.bounds.scalings import blas_threads as _blas_threads
 from mulft.bounds.upper import upper_bound_stages
+from mulft.serialize import json_array
 
 __all__ = ["mu", "MuResult", "mu_upper_bound", "mu_lower_bound", "verify_upper", "verify_lower"]
 
 _POLISH_STARTS = 3  # best distinct verified candidates given to the local ascent
 _POLISH_RANDOM = 2  # random structured start directions after those
 _GAIN_FIRST = True  # gain-based search before the local ascent (its results are polished)
-
-
-def _cjson(a):
-    if a is None:
-        return None
-    a = np.asarray(a)
-    if np.iscomplexobj(a):
-        return {"real": a.real.tolist(), "imag": a.imag.tolist()}
-    return a.tolist()
 
 
 @dataclass
@@ -97,6 +89,8 @@ class MuResult:
         (why the LMI stopped: ``"converged"``, ``"small_gain"`` -- one Dinkelbach step gained less
         than ``tol``, ``"skipped"`` -- the bounds had met or no LMI was asked for, ...),
         ``n_sdp``, ``n_newton``, ``n_eval_descent``.
+    tol : float
+        The relative gap target the bounds were computed for.
     """
 
     upper: float
@@ -144,10 +138,10 @@ class MuResult:
             "tol": float(self.tol),
             "timings": {k: float(v) for k, v in self.timings.items()},
             "stages": [[s, f(v)] for s, v in self.stages],
-            "D": _cjson(self.D),
-            "D_c": _cjson(self.D_c),
-            "G": _cjson(self.G),
-            "delta": _cjson(self.delta),
+            "D": json_array(self.D),
+            "D_c": json_array(self.D_c),
+            "G": json_array(self.G),
+            "delta": json_array(self.delta),
             "info": {k: (v if isinstance(v, (str, bool)) else int(v) if isinstance(v, (int, np.integer))
                          else float(v)) for k, v in self.info.items()},
         }
@@ -317,7 +311,7 @@ def mu(
     threads : int or None
         BLAS threads while ``mu`` runs (through ``threadpoolctl`` when it is installed; restored
         afterwards). Default 1: the stages are many small factorisations, which multi-threaded
-        OpenBLAS slows down (7x measured on a busy 2-core machine). ``None`` leaves BLAS alone.
+        OpenBLAS slows down on a busy machine. ``None`` leaves BLAS alone.
 
     Returns
     -------
@@ -421,12 +415,32 @@ def _mu(M, structure, tol, warm_start, upper, lower, lmi, max_time, rng, restart
 
 
 def mu_upper_bound(M, structure: BlockStructure, **kwargs) -> MuResult:
-    """Upper bound only (``mu(..., lower=False)``); see :func:`mu`."""
+    """Upper bound only (``mu(..., lower=False)``); see :func:`mu`.
+
+    Parameters
+    ----------
+    M : array_like
+        The matrix.
+    structure : BlockStructure
+        The block structure.
+    **kwargs
+        Passed to :func:`mu`.
+    """
     kwargs["lower"] = False
     return mu(M, structure, **kwargs)
 
 
 def mu_lower_bound(M, structure: BlockStructure, **kwargs) -> MuResult:
-    """Lower bound only: power iteration / coordinate search, upper = cheap Osborne bound."""
+    """Lower bound only: power iteration / coordinate search, upper = cheap Osborne bound.
+
+    Parameters
+    ----------
+    M : array_like
+        The matrix.
+    structure : BlockStructure
+        The block structure.
+    **kwargs
+        Passed to :func:`mu`.
+    """
     kwargs["upper"] = False
     return mu(M, structure, **kwargs)

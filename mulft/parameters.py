@@ -2,7 +2,8 @@
 
 A :class:`Parameter` is a real quantity ``p`` known to lie in ``[lower, upper]``. It is normalised
 as ``p = c + r*delta`` with ``c = (lower+upper)/2``, ``r = (upper-lower)/2`` and ``|delta| <= 1``
-(DESIGN.md section 4); the nominal value is kept for reporting and need not be the centre.
+(the normalisation of Zhou, Doyle & Glover (1996), Ch. 10); the nominal value is kept for
+reporting and need not be the centre.
 
 Arithmetic on Parameters, numbers, numpy arrays and :class:`mulft.LFT` objects yields LFTs whose
 real scalar block is named after the parameter, so ``K0 * (1 + 0.1*ds)``, ``A0 + Ma*A1 + Ma**2*A2``

@@ -291,6 +291,19 @@ def reduction_report(lft, tol: float | None = None, *, method: str = "nd",
     >>> rep = reduction_report(a * a - a * a + a)
     >>> rep.delta_size_before, rep.delta_size_after, rep.max_rel_error < 1e-12
     (5, 1, True)
+
+    Parameters
+    ----------
+    lft : LFT
+        The LFT.
+    tol : float, optional
+        See :func:`reduce`.
+    method : {'nd', '1d'}
+        See :func:`reduce`.
+    n_check : int
+        Random admissible points of the value check.
+    rng : int or numpy.random.Generator
+        Seed of those points.
     """
     red = reduce(lft, tol, method=method)
     rng = np.random.default_rng(rng)

@@ -6,7 +6,7 @@ refines the peak with a bounded Brent search, and can spread contiguous chunks o
 :class:`concurrent.futures.Executor` (a thread or process pool, or a dask client's
 ``get_executor()``).
 
-Note that for purely real structures mu is discontinuous in frequency (DESIGN.md section 5): a grid
+Note that for purely real structures mu is discontinuous in frequency (Packard & Pandey (1993)): a grid
 gives point values only. Use :func:`mulft.robust_stability`, which searches frequency together with
 the parameters and certifies frequency intervals, for margins.
 
@@ -29,61 +29,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from mulft.real.crossing import _json_float, plant_blocks
+from mulft.mu import mu
+from mulft.plant import default_frequency_grid, plant_blocks, plant_freqresp
+from mulft.serialize import json_float
 
-__all__ = ["MuSweep", "mu_sweep", "default_frequency_grid", "plant_freqresp"]
-
-
-def plant_freqresp(a, b_w, c_z, d_zw, omega) -> np.ndarray:
-    """``M(j w) = Dzw + Cz (j w I - A)^-1 Bw`` for all ``w`` at once, shape ``(n_w, nz, nw)``.
-
-    One batched LAPACK solve over the whole grid (no Python loop). ``w`` may contain ``inf``
-    (then ``M = Dzw``). Raises ValueError when ``j w`` is an eigenvalue of ``A``.
-    """
-    omega = np.atleast_1d(np.asarray(omega, dtype=float))
-    if omega.ndim != 1 or np.any(np.isnan(omega)):
-        raise ValueError("omega must be a 1-D array of frequencies in rad/s without NaN")
-    nx = a.shape[0]
-    out = np.empty((omega.size, c_z.shape[0], b_w.shape[1]), dtype=complex)
-    out[:] = d_zw
-    fin = np.isfinite(omega)
-    if nx and np.any(fin):
-        w = omega[fin]
-        lhs = 1j * w[:, None, None] * np.eye(nx) - a[None]
-        cond = np.linalg.cond(lhs)
-        if np.any(cond > 1e15):
-            bad = w[cond > 1e15]
-            raise ValueError(f"j*omega is (numerically) a pole of the plant at omega = {bad[:3]}")
-        sol = np.linalg.solve(lhs, np.broadcast_to(b_w.astype(complex), (w.size,) + b_w.shape))
-        out[fin] += c_z @ sol
-    return out
-
-
-def default_frequency_grid(a, n: int = 200, *, per_mode: int = 25) -> np.ndarray:
-    """Frequency grid (rad/s) built from the poles of ``A``.
-
-    ``omega = 0``, a log-spaced base from a decade below the slowest to a decade above the
-    fastest mode, and ``per_mode`` points clustered within a few half-power bandwidths of each
-    lightly damped pole (``omega_d (1 + k zeta)``, ``|k| <= 6``).
-    """
-    a = np.asarray(a)
-    ev = np.linalg.eigvals(a) if a.size else np.zeros(0)
-    wn = np.abs(ev)
-    wn = wn[wn > 1e-12]
-    lo, hi = (wn.min() / 10, wn.max() * 10) if wn.size else (1e-2, 1e2)
-    if hi <= lo:
-        hi = lo * 10
-    pts = [np.zeros(1), np.geomspace(lo, hi, n)]
-    for p in ev:
-        wd = abs(p.imag)
-        if wd <= 1e-12:
-            continue
-        zeta = max(-p.real / abs(p), 1e-5)
-        if zeta < 0.3:
-            k = np.sinh(np.linspace(-2.5, 2.5, per_mode)) / np.sinh(2.5) * 6
-            pts.append(wd * (1 + k * zeta))
-    grid = np.unique(np.concatenate(pts))
-    return grid[grid >= 0]
+__all__ = ["MuSweep", "mu_sweep", "mu_solver"]
 
 
 @dataclass
@@ -108,16 +58,16 @@ class _FailedPoint:
                 "method": self.method, "message": self.message}
 
 
-def _mu_func(solver):
-    if solver is not None:
-        return solver
-    import importlib
+def mu_solver(solver=None):
+    """The matrix mu solver to use: ``solver`` itself, or :func:`mulft.mu` when it is None.
 
-    # (``mulft.mu`` the attribute is the function; the module lives in sys.modules)
-    f = getattr(importlib.import_module(__package__ + ".mu"), "mu", None)
-    if f is None:
-        raise RuntimeError("mulft.mu.mu is not available (the matrix-level solver is missing)")
-    return f
+    Parameters
+    ----------
+    solver : callable, optional
+        ``solver(m, structure, tol=..., warm_start=..., **options)`` returning a result with
+        ``upper`` and ``lower``.
+    """
+    return mu if solver is None else solver
 
 
 def _one_point(solver, m, structure, tol, warm, opts):
@@ -131,7 +81,7 @@ def _one_point(solver, m, structure, tol, warm, opts):
 
 def _run_chunk(args):
     solver, ms, structure, tol, opts = args
-    solver = _mu_func(solver)
+    solver = mu_solver(solver)
     out, warm = [], None
     for m in ms:
         r = _one_point(solver, m, structure, tol, warm, opts)
@@ -161,6 +111,8 @@ class MuSweep:
     structure : BlockStructure
     timings : dict
         Seconds spent in the grid and in the refinement.
+    n_failed : int
+        Frequencies whose solver failed (their bounds are the trivial ones).
     """
 
     omega: np.ndarray
@@ -205,8 +157,8 @@ class MuSweep:
             "lower": self.lower.tolist(),
             "peak_upper": self.peak_upper,
             "peak_lower": self.peak_lower,
-            "peak_omega_rad_s": _json_float(self.peak_omega),
-            "peak_lower_omega_rad_s": _json_float(self.peak_lower_omega),
+            "peak_omega_rad_s": json_float(self.peak_omega),
+            "peak_lower_omega_rad_s": json_float(self.peak_lower_omega),
             "at_infinity": None if self.at_infinity is None else
             {"upper": float(self.at_infinity.upper), "lower": float(self.at_infinity.lower)},
             "status": [str(getattr(r, "status", "ok")) for r in self.results],
@@ -300,7 +252,7 @@ def mu_sweep(sys, omega=None, *, tol=1e-3, executor=None, progress=True, refine=
     results = []
     try:
         if executor is None:
-            f = _mu_func(solver)
+            f = mu_solver(solver)
             warm = None
             for m in ms:
                 r = _one_point(f, m, st, tol, warm, mu_options)
@@ -321,7 +273,7 @@ def mu_sweep(sys, omega=None, *, tol=1e-3, executor=None, progress=True, refine=
     sw = MuSweep(omega, np.array([float(r.upper) for r in results]),
                  np.array([float(r.lower) for r in results]), results, st)
     sw.timings["grid"] = t_grid
-    f = _mu_func(solver)
+    f = mu_solver(solver)
     if np.any(d_zw):
         sw.at_infinity = _one_point(f, d_zw.astype(complex), st, tol, None, mu_options)
     if refine and omega.size >= 2:

@@ -19,10 +19,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lft_builders.robust.nominal import _range_bounds
+from lft_builders.robust.nominal import flight_range_bounds
+from mulft.plant import close_blocks
+from mulft.real.boxes import certify_skewed_boxes, certify_unstable_box
 
 __all__ = ["StableBoxCertificate", "certify_stable_box", "certify_stable_from", "certify_unstable_everywhere",
-           "guarded_cover"]
+           "certify_highest"]
 
 def certify_stable_from(flt, start: float, value: float, mu_options: dict | None = None):
     """Certify that no admissible structural set flutters between ``start`` and a bound.
@@ -155,21 +157,6 @@ class StableBoxCertificate:
         return ax
 
 
-def _split_box(plant, st, order, box):
-    """Split ``box`` in two along the side with the largest ``width x influence`` (influence of a
-    block: ``||Bw[:, blk]|| ||Cz[blk, :]||`` of the box's re-centred plant)."""
-    _, b_w, c_z, _ = plant[:4]
-    score = []
-    for n, (lo, hi) in zip(order, box):
-        i = st.index(n)
-        infl = np.linalg.norm(b_w[:, st.row_slice(i)], 2) * np.linalg.norm(c_z[st.col_slice(i), :], 2)
-        score.append((hi - lo) * max(infl, 1e-300) if hi > lo else -1.0)
-    i = int(np.argmax(score))
-    lo, hi = box[i]
-    mid = 0.5 * (lo + hi)
-    return [box[:i] + ((lo, mid),) + box[i + 1:], box[:i] + ((mid, hi),) + box[i + 1:]]
-
-
 def certify_stable_box(flt, start: float, target: float, *, max_boxes: int = 8, max_solves: int = 400,
                        max_time: float | None = None, n_grid: int = 16, max_pieces: int = 12,
                        max_rounds: int = 3, critical_omega: float | None = None) -> StableBoxCertificate:
@@ -177,26 +164,23 @@ def certify_stable_box(flt, start: float, target: float, *, max_boxes: int = 8, 
     ``[start, target]``, by branch and bound on the structural box.
 
     On a (sub-)box ``B`` of the structural blocks (each re-normalised on its side of ``B``,
-    :func:`mulft.real.skewed.recenter_plant`) the flight block on ``[start, target]`` is certified by
+    :func:`mulft.real.recenter.recenter_plant`) the flight block on ``[start, target]`` is certified by
     a chain of one-sided skewed D-G certificates (:func:`mulft.real.skewed.certified_skewed_margin`,
     ``s_max`` = the whole interval, one piece when it certifies at once): the centre of each
     piece ``B x [x_i, x_i+1]`` is stable and D-G scalings certify ``mu <= 1`` on Hamiltonian
-    frequency intervals covering ``[0, inf]`` (the last piece's cover passes :func:`guarded_cover`;
-    every cover is built on guard-banded intervals, :func:`mulft.real.intervals._guarded`). When that
-    fails, ``B`` is split in two along the side with the largest width times influence and both
-    halves are examined; the union of the certified leaves is the whole box, so the claim holds
+    frequency intervals covering ``[0, inf]`` (the last piece's cover passes
+    :func:`mulft.real.boxes.guarded_cover`; every cover is built on guard-banded intervals,
+    :func:`mulft.real.intervals.guarded_intervals`). The branch and bound itself is
+    :func:`mulft.real.boxes.certify_skewed_boxes`. When that fails, ``B`` is split in two along
+    the side with the largest width times influence and both halves are examined; the union of the certified leaves is the whole box, so the claim holds
     on all of it. Nothing is claimed unless every leaf is certified.
 
     Why a fixed target and a large cover budget: near the lowest flutter value the flutter mode
     is lightly damped on part of the box and D-G scalings are constant on each frequency
-    interval, so the cover needs many short intervals (measured, Goland reduced model, tip store
-    0-20 kg and +-10 % stiffness, target 0.2 % below the flutter Mach: 119 solves, 124 intervals,
-    one box; a quarter box at the critical corner needs 80-90 at 90 %): a budget of 60 solves per
-    cover fails however the box is split. The D-G bound itself is tight there (at the flutter
-    frequency the largest certified flight interval is 0.9995 of the true one on the whole box).
-    Splitting pays where the D-G bound over the whole box is conservative (typical section,
-    +-10 % on each of two stiffnesses, 0.5 % below flutter: the whole box fails, its two halves
-    along the torsion stiffness certify).
+    interval, so the cover needs many short intervals (on the order of a hundred solves for a
+    target 0.2 % below the flutter value; see ``docs/mu_benchmark.md``): a budget of 60 solves
+    per cover fails however the box is split. Splitting pays where the D-G bound over the whole
+    box is conservative (then the two halves along the most influential side certify).
 
     Parameters
     ----------
@@ -222,8 +206,6 @@ def certify_stable_box(flt, start: float, target: float, *, max_boxes: int = 8, 
     -------
     StableBoxCertificate
     """
-    from mulft.real.skewed import DGFeasibility, certified_skewed_margin
-
     t0 = time.perf_counter()
     if flt.flight is None or flt.flight not in flt.parameters:
         raise ValueError("the LFT has no flight parameter")
@@ -239,58 +221,20 @@ def certify_stable_box(flt, start: float, target: float, *, max_boxes: int = 8, 
     if a0 < -1 - 1e-9 or a0 + s_t > 1 + 1e-9:
         raise ValueError(f"[{start}, {target}] leaves the LFT's {flt.flight} range [{p.lower}, {p.upper}]")
     s = flt.system
-    st = s.structure
-    base = (s.a, s.b_w, s.c_z, s.d_zw, st)
-    prob = DGFeasibility(st)
-    todo = [tuple((-1.0, 1.0) for _ in names)]
-    leaves, failed, certs, n_boxes, msg, bound = [], [], [], 0, "", None
-    deadline = None if max_time is None else t0 + float(max_time)
-    while todo:
-        if n_boxes >= max_boxes:
-            msg = f"branch and bound stopped after {max_boxes} boxes ({len(todo)} left)"
-            break
-        if deadline is not None and time.perf_counter() > deadline:
-            msg = f"time budget exhausted after {n_boxes} boxes ({len(todo)} left)"
-            break
-        box = todo.pop(0)
-        n_boxes += 1
-        t1 = time.perf_counter()
-        n1 = prob.n_solves
-        row = {"box": [list(b) for b in box]}
-        try:
-            plant = _box_plant(base, names, box)
-        except ValueError:
-            msg = "ill-posed loop at a box centre"
-            break
-        left = None if deadline is None else max(deadline - time.perf_counter(), 1.0)
-        res = certified_skewed_margin(plant, [flt.flight], mode="one-sided", anchor=a0, s_max=s_t,
-                                      max_pieces=max_pieces, max_rounds=max_rounds,
-                                      max_solves=max_solves, problem=prob,
-                                      n_grid=n_grid, critical_omega=critical_omega, target=s_t * (1 - 1e-5),
-                                      max_time=left)
-        row.update(n_sdp=int(prob.n_solves - n1), time_s=time.perf_counter() - t1)
-        ok = res.certified and res.lower >= s_t * (1 - 1e-5) and res.axis is not None
-        if ok and not guarded_cover(res.axis.intervals):
-            ok, res.message = False, "cover fails the guard band"
-        if ok:
-            row["n_intervals"] = len(res.axis.intervals)
-            leaves.append(row)
-            certs.append(res)
-            end = p.center + p.radius * (a0 + res.lower)
-            bound = end if bound is None else min(bound, end)
-            continue
-        row["message"] = res.message or "not certified up to the target"
-        failed.append(row)
-        todo = _split_box(plant, st, names, box) + todo  # depth first: finish one region at a time
-    certified = not todo and not msg
+    res = certify_skewed_boxes((s.a, s.b_w, s.c_z, s.d_zw, s.structure), flt.flight, a0, s_t,
+                               names=names, max_boxes=max_boxes, max_solves=max_solves,
+                               max_time=max_time, n_grid=n_grid, max_pieces=max_pieces,
+                               max_rounds=max_rounds, critical_omega=critical_omega)
+    certified, msg, bound = res["certified"], res["message"], None
     if not certified:
-        bound = None
         msg = msg or "not certified"
     else:
+        bound = p.center + p.radius * (a0 + res["lower"])
         msg = (f"no admissible set flutters for {flt.flight} in [{start:.8g}, {bound:.8g}] "
-               f"({len(leaves)} box(es))")
-    return StableBoxCertificate(bool(certified), start, target, bound, leaves, failed, n_boxes,
-                                int(prob.n_solves), time.perf_counter() - t0, msg, certs)
+               f"({len(res['leaves'])} box(es))")
+    return StableBoxCertificate(bool(certified), start, target, bound, res["leaves"], res["failed"],
+                                res["n_boxes"], res["n_sdp"], time.perf_counter() - t0, msg,
+                                res["certificates"])
 
 
 def _stable_from_boxes(flt, start, value, opts):
@@ -323,95 +267,6 @@ def _failed_certificate(box):
 
     return SkewedCertificate(0.0, (0.0, 0.0), False, 0.0, n_sdp=box.n_sdp,
                              timings={"total": box.time_s}, message=f"branch and bound: {box.message}")
-
-
-_GUARD = 1e-7  # relative guard band on every certified frequency interval (heuristic, see guarded_cover)
-
-
-def guarded_cover(intervals, guard: float = _GUARD) -> bool:
-    """Do the certified frequency intervals still cover ``[0, inf]`` when each is shrunk by a
-    relative guard band (``lo (1 + guard)``, ``hi (1 - guard)``, dropped unless its centre
-    frequency stays inside)?
-
-    The Hamiltonian interval test (:mod:`mulft.real.intervals`) locates the ends of an interval from
-    imaginary-axis eigenvalues found with a relative tolerance. Next to a true crossing frequency
-    ``w*`` real mu is discontinuous and the D-G bound (exact for a real scalar) is below 1 at every
-    ``w != w*``: a cover then closes in on ``w*`` with intervals whose ends lie within round-off
-    of their own centre, and one of them can step over ``w*`` (observed: a typical-section box
-    with a crossing at 33.7553497 rad/s "covered" by an interval whose end lies 1.8e-9 relative
-    from its centre). No interval that needs such precision is trusted here, so a cover of that
-    kind fails. This is a guard against round-off, not a proof of the interval ends: the default
-    ``1e-7`` sits between that false interval and the tightest interval of a genuine tight
-    certificate seen (3.6e-6, typical-section robust margin with gap 4e-7). A rigorous fix
-    belongs in :mod:`mulft.real.intervals` (verified Hamiltonian eigenvalue enclosures).
-    """
-    from mulft.real.intervals import _first_gap, _guarded
-
-    return _first_gap(_guarded(intervals, guard)) is None
-
-
-@dataclass
-class _DGResult:
-    """MuResult stand-in for :func:`mulft.real.intervals.certify_interval` (a D-G certificate)."""
-
-    upper: float
-    D: object
-    G: object
-    D_c: object = None
-
-
-def _box_plant(base, names, box):
-    """Plant with every structural block re-normalised on its sub-interval ``box[i]``."""
-    from mulft.real.skewed import recenter_plant
-
-    a, b_w, c_z, d_zw, st = base
-    for n, (lo, hi) in zip(names, box):
-        if (lo, hi) != (-1.0, 1.0):
-            a, b_w, c_z, d_zw = recenter_plant(a, b_w, c_z, d_zw, st, [n], lo, hi)
-    return a, b_w, c_z, d_zw, st
-
-
-def _no_axis_crossing(plant, st, prob, max_solves, level):
-    """Cover ``[0, inf]`` with Hamiltonian intervals on which D-G scalings certify
-    ``mu <= level < 1``. True when covered.
-
-    The level is kept a little below 1 on purpose. Real mu is discontinuous in frequency: next to
-    a true crossing frequency ``w*`` the D-G bound can be below 1 at every ``w != w*``, so a cover
-    at level exactly 1 closes in on ``w*`` with ever shorter intervals until round-off in the
-    Hamiltonian eigenvalues lets one of them step over ``w*`` (seen on the typical section: a
-    box with a real crossing "certified"). The D-G bound is continuous in ``w``, so at a level
-    ``< 1`` it stays above the level on a whole neighbourhood of ``w*`` and the cover fails
-    cleanly there.
-    """
-    from mulft.real.intervals import certify_interval
-    from mulft.sweep import plant_freqresp
-
-    wn = np.abs(np.linalg.eigvals(plant[0]))
-    scale = float(np.median(wn)) if wn.size and np.any(wn > 0) else 1.0
-    # march along the axis: certify at the first uncovered frequency itself (0, then the end of
-    # the last interval), so every step covers that point strictly and moves on to the next
-    # Hamiltonian crossing; a frequency where no certificate exists ends the cover (not certified)
-    cur, intervals = 0.0, []
-    for _ in range(int(max_solves)):
-        try:
-            m = plant_freqresp(*plant[:4], np.array([cur]))[0]
-        except ValueError:
-            return False, prob.n_solves
-        # mu(m / level) < 1; DGFeasibility accepts only lambda_max < -margin (1e-6), also for
-        # re-used certificates: one only round-off negative at `cur` (e.g. the previous
-        # interval's own Hamiltonian crossing) would let certify_interval step over a crossing
-        ok, d, g, _ = prob.solve(m / level)
-        if not ok:
-            return False, prob.n_solves
-        # m^H D m + j (level G m - m^H level G) - level^2 D < 0: a certificate at `level`
-        iv = certify_interval(plant[:4], m, cur, _DGResult(0.0, d, level * g, d), level, st, scale)
-        if iv is None or not (iv.lo < cur < iv.hi or (cur == 0.0 and iv.lo == 0.0 < iv.hi)):
-            return False, prob.n_solves
-        intervals.append(iv)
-        if np.isinf(iv.hi):
-            return guarded_cover(intervals), prob.n_solves
-        cur = iv.hi
-    return False, prob.n_solves
 
 
 def certify_unstable_everywhere(flt, value: float, *, max_boxes: int = 16, max_solves: int = 60,
@@ -458,9 +313,6 @@ def certify_unstable_everywhere(flt, value: float, *, max_boxes: int = 16, max_s
         ``n_sdp``, ``time_s``, ``message`` (and ``stable_point``: normalised values of a box centre
         found stable at ``value``, where this proof cannot succeed).
     """
-    from mulft.real.crossing import close_blocks
-    from mulft.real.skewed import DGFeasibility
-
     if not 0 < level < 1:
         raise ValueError(f"level must be in (0, 1), got {level!r}")
     t0 = time.perf_counter()
@@ -469,58 +321,47 @@ def certify_unstable_everywhere(flt, value: float, *, max_boxes: int = 16, max_s
     s = flt.system
     base = close_blocks(s.a, s.b_w, s.c_z, s.d_zw, s.structure,
                         {flt.flight: (float(value) - p.center) / p.radius})
-    order = [b.name for b in base[4].blocks]
-    prob = DGFeasibility(base[4])
-    todo = [tuple((-1.0, 1.0) for _ in order)]
-    done, n_boxes, msg = [], 0, ""
-    out = {"certified": False, "value": float(value), "boxes": done, "n_boxes": 0, "n_sdp": 0}
-    while todo:
-        if n_boxes >= max_boxes:
-            msg = f"branch and bound stopped after {max_boxes} boxes ({len(todo)} left)"
-            break
-        box = todo.pop(0)
-        n_boxes += 1
-        try:
-            plant = _box_plant(base, order, box)
-        except ValueError:
-            msg = "ill-posed loop at a box centre"
-            break
-        ev = np.linalg.eigvals(plant[0])
-        rel = np.abs(ev.real) / np.maximum(np.abs(ev), 1e-300)
-        if np.any(rel < 1e-9):
-            msg = "an eigenvalue on the imaginary axis at a box centre"
-            break
-        if not np.any(ev.real > 0):
-            centre = {n: 0.5 * (lo + hi) for n, (lo, hi) in zip(order, box)}
-            out["stable_point"] = {n: centre[n] for n in names}
-            msg = (f"stable at the box centre {out['stable_point']} (normalised): not provable at this "
-                   f"value (a set may also flutter below it and re-stabilise)")
-            break
-        ok, _ = _no_axis_crossing(plant, base[4], prob, max_solves, level)
-        if ok:
-            done.append([list(b) for b in box])
-            continue
-        w = [hi - lo for lo, hi in box]
-        i = int(np.argmax(w))
-        lo, hi = box[i]
-        mid = 0.5 * (lo + hi)
-        todo += [box[:i] + ((lo, mid),) + box[i + 1:], box[:i] + ((mid, hi),) + box[i + 1:]]
-    else:
-        out["certified"] = True
-    out.update(n_boxes=n_boxes, n_sdp=int(prob.n_solves), time_s=time.perf_counter() - t0,
+    res = certify_unstable_box(base, max_boxes=max_boxes, max_solves=max_solves, level=level)
+    out = {"certified": res["certified"], "value": float(value), "boxes": res["boxes"]}
+    msg = res["message"]
+    if "stable_point" in res:
+        out["stable_point"] = {n: res["stable_point"][n] for n in names}
+        msg = (f"stable at the box centre {out['stable_point']} (normalised): not provable at this "
+               f"value (a set may also flutter below it and re-stabilise)")
+    out.update(n_boxes=res["n_boxes"], n_sdp=res["n_sdp"], time_s=time.perf_counter() - t0,
                message=msg if not out["certified"] else
-               f"every admissible set unstable at {flt.flight} = {value:.8g} ({len(done)} box(es))")
+               f"every admissible set unstable at {flt.flight} = {value:.8g} ({len(res['boxes'])} box(es))")
     return out
 
 
 _HIGHEST_STEPS = (2e-3, 5e-3, 1e-2, 2e-2, 5e-2)
 
 
-def _certify_highest(flt, reached, steps=_HIGHEST_STEPS, refine: int = 2, **kw):
+def certify_highest(flt, reached, steps=_HIGHEST_STEPS, refine: int = 2, **kw):
     """Smallest ``reached (1 + eps)`` (eps from ``steps``, within the LFT's range) at which every
     admissible set is certified unstable: a certified upper bound on the highest flutter value.
-    After the first success, ``refine`` bisection steps between it and the last failure."""
-    _, hi = _range_bounds(flt)
+    After the first success, ``refine`` bisection steps between it and the last failure.
+
+    Parameters
+    ----------
+    flt : FlutterLFT
+        The flutter LFT.
+    reached : float
+        Highest flutter value reached by the search (the bound is above it).
+    steps : sequence of float
+        Relative steps ``eps`` tried in order.
+    refine : int
+        Bisection steps after the first success.
+    **kw
+        Passed to :func:`certify_unstable_everywhere`.
+
+    Returns
+    -------
+    (dict or None, list)
+        The successful record of :func:`certify_unstable_everywhere` (its ``"value"`` is the
+        certified bound; None when no step succeeds) and the log of all attempts.
+    """
+    _, hi = flight_range_bounds(flt)
     log = []
     tried = set()
     last_fail = reached

@@ -50,6 +50,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lft_builders.robust import lft_core as core
+from mulft.descriptor import descriptor_closed_a, descriptor_plant, reduce_blocks
 from lft_builders.robust.mach_fit import (  # noqa: F401 - re-exported (public API of this module)
     MachPolynomialFit,
     _rfa_parts,
@@ -175,7 +176,7 @@ class FlutterLFT:
         Values outside the ranges are allowed (the LFT is a polynomial/rational identity).
         """
         d = self.normalised(values)
-        return core.closed_a(self.plant, [d[n] for n in self.plant["names"]])
+        return descriptor_closed_a(self.plant, [d[n] for n in self.plant["names"]])
 
     def direct_state_matrix(self, values=None) -> np.ndarray:
         """State matrix built directly (seed Eq. 7) from the perturbed M, C, K and the
@@ -217,7 +218,7 @@ class FlutterLFT:
     def plant_tuple(self, fixed=None):
         """``(A, Bw, Cz, Dzw, structure)`` for :mod:`mulft.real.crossing`, with structural blocks named
         in ``fixed`` (physical values) closed into the plant."""
-        from mulft.real.crossing import close_blocks
+        from mulft.plant import close_blocks
 
         s = self.system
         if not fixed:
@@ -319,9 +320,9 @@ def _assemble(kind, flight_param, model, betas, b, coef_poly, q_poly, qbv_poly, 
         raise ValueError("the mass matrix (with apparent mass) is singular at the range centre")
     Gu = np.zeros((nx, n))
     Gu[sl[1]] = np.eye(n)
-    plant = core.build_plant(E0, F0, Gu, terms)
+    plant = descriptor_plant(E0, F0, Gu, terms)
     before = dict(zip(plant["names"], plant["sizes"]))
-    plant = core.reduce_blocks(plant, tol=tol)
+    plant = reduce_blocks(plant, tol=tol)
     after = dict(zip(plant["names"], plant["sizes"]))
     structure = BlockStructure([RealScalar(nm, int(sz)) for nm, sz in zip(plant["names"], plant["sizes"])])
     params = {fname: flight_param}

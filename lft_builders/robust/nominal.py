@@ -6,7 +6,8 @@ flight parameter at which an eigenvalue of the state matrix lies on the imaginar
 :func:`mulft.real.crossing.real_crossings` (Kronecker pencil: no frequency grid, no parameter grid). The
 flutter point is the first crossing from the nominal in the requested direction at which the
 model becomes unstable. It is reported in q, Mach, TAS, KEAS, frequency and mode, and verified by
-the eigenvalues of the *directly built* state space (seed Eq. 7) just below and above it.
+the eigenvalues of the *directly built* state space (Eq. 7 of the F-16A/B heavy-store flutter
+paper) just below and above it.
 
 :func:`p_method_scan` is the classical p-method on the same RFA (eigenvalues of the directly
 built state space along the flight parameter, a scan plus bisection): the independent check.
@@ -36,21 +37,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from mulft.serialize import json_float
+
 _KRON_AUTO_MAX = 900
 
 __all__ = ["MarginPoint", "NominalMargin", "nominal_margin", "p_method_scan", "flutter_point_at",
-           "BruteForceResult", "brute_force_margins"]
-
-
-def _jf(x):
-    if x is None:
-        return None
-    x = float(x)
-    if np.isnan(x):
-        return None
-    if np.isinf(x):
-        return "inf" if x > 0 else "-inf"
-    return x
+           "BruteForceResult", "brute_force_margins", "flight_range_bounds"]
 
 
 @dataclass
@@ -106,7 +98,7 @@ class MarginPoint:
                                           "method")}
         for k in ("value", "delta", "q_pa", "mach", "tas_mps", "keas", "density_kgm3", "omega_rad_s",
                   "frequency_hz", "residual"):
-            d[k] = _jf(getattr(self, k))
+            d[k] = json_float(getattr(self, k))
         d["structural"] = {k: float(v) for k, v in self.structural.items()}
         d["eigenvalue"] = [float(self.eigenvalue.real), float(self.eigenvalue.imag)]
         d["verified"] = bool(self.verified)
@@ -155,7 +147,7 @@ class NominalMargin:
 
     def to_dict(self) -> dict:
         return {"point": None if self.point is None else self.point.to_dict(), "nominal": self.nominal,
-                "margin": _jf(self.margin), "margin_percent": _jf(self.margin_percent),
+                "margin": json_float(self.margin), "margin_percent": json_float(self.margin_percent),
                 "within_range": self.within_range, "crossings": self.crossings,
                 "direction": self.direction, "method": self.method, "time_s": self.time_s}
 
@@ -244,8 +236,14 @@ def flutter_point_at(flt, value: float, structural=None, *, method: str = "direc
                         complex(lam))
 
 
-def _range_bounds(flt):
-    """(lower, upper) of the flight parameter where the LFT is valid (block range and Mach fit range)."""
+def flight_range_bounds(flt):
+    """(lower, upper) of the flight parameter where the LFT is valid (block range and Mach fit range).
+
+    Parameters
+    ----------
+    flt : FlutterLFT
+        The flutter LFT (its flight Parameter and, when present, its Mach fit).
+    """
     p = flt.parameters[flt.flight]
     lo, hi = p.lower, p.upper
     if getattr(flt, "fit", None) is not None:
@@ -342,7 +340,7 @@ def nominal_margin(flt, *, direction: str = "up", structural=None, start: float 
     chosen, point = None, None
     for cr in sorted(res.crossings, key=lambda c_: sgn * c_.t):
         val = p.center + p.radius * cr.t
-        crossings.append({"value": float(val), "t": float(cr.t), "omega_rad_s": _jf(cr.omega),
+        crossings.append({"value": float(val), "t": float(cr.t), "omega_rad_s": json_float(cr.omega),
                           "kind": cr.kind, "crosses": cr.crosses})
         if chosen is None and sgn * (cr.t - t_start) > 1e-12 and cr.kind != "illposed":
             fp = flutter_point_at(flt, val, fixed, method=f"lft-crossing ({res.method})",
@@ -353,7 +351,7 @@ def nominal_margin(flt, *, direction: str = "up", structural=None, start: float 
     used = res.method
     n_scan = (241 if res.method == "p11" else 0) if scan_points is None else int(scan_points)
     if n_scan > 0:
-        lo, hi = _range_bounds(flt)
+        lo, hi = flight_range_bounds(flt)
         end = hi if direction == "up" else lo
         if point is not None and sgn * (point.value - end) < 0:
             end = point.value
@@ -377,8 +375,9 @@ def p_method_scan(flt, lower: float, upper: float, *, structural=None, n: int = 
     """p-method on the directly built state space: first instability in ``[lower, upper]``.
 
     The flight parameter is scanned on ``n`` points (the count of unstable eigenvalues of the
-    direct model, seed Eq. 7, with the same RFA), the first change is bisected to ``xtol``
-    (relative). Independent of the LFT machinery. Returns None when stable on the whole interval.
+    direct model, Eq. 7 of the F-16A/B heavy-store paper, with the same RFA), the first change is
+    bisected to ``xtol`` (relative). Independent of the LFT machinery. Returns None when stable on
+    the whole interval.
     """
     structural = dict(structural or {})
     xs = np.linspace(float(lower), float(upper), int(n))
@@ -427,8 +426,8 @@ class BruteForceResult:
 
     def to_dict(self) -> dict:
         return {"values": [{k: float(v) for k, v in d.items()} for d in self.values],
-                "flutter": [_jf(f) for f in self.flutter], "lowest": _jf(self.lowest),
-                "highest": _jf(self.highest), "argmin": self.argmin, "argmax": self.argmax,
+                "flutter": [json_float(f) for f in self.flutter], "lowest": json_float(self.lowest),
+                "highest": json_float(self.highest), "argmin": self.argmin, "argmax": self.argmax,
                 "time_s": self.time_s}
 
 

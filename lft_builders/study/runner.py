@@ -430,7 +430,7 @@ class StudyResult:
 
 def _mu_at_critical(ctx, row) -> dict | None:
     """mu (structural blocks) vs frequency with the Mach block closed at the lowest robust Mach."""
-    from mulft.real.crossing import close_blocks
+    from mulft.plant import close_blocks
     from mulft.sweep import mu_sweep
 
     case = ctx.case(row.fuel_lb)

@@ -1,6 +1,6 @@
 """Independent numpy re-verification of mu bounds.
 
-Upper bound (DESIGN.md section 5): ``mu(M) <= beta`` whenever structured scalings exist with::
+Upper bound (Fan, Tits & Doyle (1991)): ``mu(M) <= beta`` whenever structured scalings exist with::
 
     A := M^H D_c M + j (G M - M^H G^H),     beta^2 D_r - A  >= 0,   D_r > 0.
 
@@ -32,7 +32,15 @@ LOWER_RTOL = 1e-10
 
 
 def check_matrix(M, structure: BlockStructure) -> np.ndarray:
-    """Validate ``M`` against ``structure``; return it as a complex ndarray."""
+    """Validate ``M`` against ``structure``; return it as a complex ndarray.
+
+    Parameters
+    ----------
+    M : array_like
+        The matrix.
+    structure : BlockStructure
+        The block structure it must fit.
+    """
     if not isinstance(structure, BlockStructure):
         raise TypeError(f"structure must be a BlockStructure, got {type(structure).__name__}")
     if len(structure) == 0:
@@ -163,6 +171,19 @@ def verify_upper(M, structure: BlockStructure, D, G, beta) -> bool:
     in the scaling sets of ``structure``, that ``D_r`` is positive definite, and that
     ``beta^2 D_r - M^H D_c M - j (G M - M^H G^H)`` has a Cholesky factorisation.
 
+    Parameters
+    ----------
+    M : array_like
+        The matrix.
+    structure : BlockStructure
+        The block structure.
+    D : ndarray or (ndarray, ndarray)
+        The D scaling (or ``(D_r, D_c)``).
+    G : ndarray or None
+        The G scaling (None: zero).
+    beta : float
+        The claimed upper bound.
+
     Examples
     --------
     >>> from mulft.blocks import BlockStructure, ComplexFull
@@ -194,6 +215,17 @@ def verify_lower(M, structure: BlockStructure, delta, lower=None) -> bool:
 
     ``sigma_min(I - M delta) <= 1e-10 * (1 + ||M|| ||delta||)`` is accepted as singular. When
     ``lower`` is given, also checks ``||delta|| = 1/lower`` (relative 1e-9).
+
+    Parameters
+    ----------
+    M : array_like
+        The matrix.
+    structure : BlockStructure
+        The block structure.
+    delta : ndarray
+        The candidate perturbation.
+    lower : float, optional
+        The claimed lower bound (checks ``||delta|| = 1/lower``).
 
     Examples
     --------

@@ -1,6 +1,6 @@
 """The D-G LMI upper bound as a generalised eigenvalue problem, solved by Dinkelbach iteration.
 
-Problem (DESIGN.md section 5), on a pre-scaled matrix ``M`` (``nz x nw``)::
+Problem (the D-G LMI of Fan, Tits & Doyle (1991)), on a pre-scaled matrix ``M`` (``nz x nw``)::
 
     minimise  lambda_max( M^H D_c M + j (G M - M^H G^H),  D_r )   over D in the commutant, G.
 

@@ -89,7 +89,19 @@ def _q_update(q, ratio, step):
 
 
 def best_from_q(M, structure: BlockStructure, Q, all_complex=None):
-    """Best verified ``(lower, delta)`` from a structured direction ``Q`` (or ``(0, None)``)."""
+    """Best verified ``(lower, delta)`` from a structured direction ``Q`` (or ``(0, None)``).
+
+    Parameters
+    ----------
+    M : ndarray
+        The matrix.
+    structure : BlockStructure
+        The block structure.
+    Q : ndarray
+        A structured direction.
+    all_complex : bool, optional
+        Whether every block is complex (computed when None).
+    """
     if all_complex is None:
         all_complex = not any(b.is_real for b in structure.blocks)
     qn = float(np.max(structure.block_norms(Q)))
@@ -112,7 +124,15 @@ def best_from_q(M, structure: BlockStructure, Q, all_complex=None):
 
 
 def exact_lower(M, structure: BlockStructure):
-    """Verified worst perturbation for single-block structures (or None)."""
+    """Verified worst perturbation for single-block structures (or None).
+
+    Parameters
+    ----------
+    M : ndarray
+        The matrix.
+    structure : BlockStructure
+        A structure with one block.
+    """
     if len(structure) != 1:
         return None
     b = structure.blocks[0]
@@ -140,6 +160,21 @@ def power_iteration(
     rng=None,
 ):
     """Young-Doyle mixed power iteration.
+
+    Parameters
+    ----------
+    M : ndarray
+        The matrix.
+    structure : BlockStructure
+        The block structure.
+    b0, w0 : ndarray, optional
+        Start vectors (warm start).
+    maxiter : int
+        Maximum number of iterations.
+    tol : float
+        Relative convergence tolerance.
+    rng : numpy.random.Generator or int, optional
+        Random start vectors.
 
     Returns
     -------
@@ -227,6 +262,21 @@ def real_coordinate_search(
     phases); each real ``q_i`` is scanned on a grid of ``[-1, 1]`` and refined by golden section.
     Returns ``(lower, delta)`` (verified) — a heuristic that helps mostly-real structures where the
     power iteration stalls.
+
+    Parameters
+    ----------
+    M : ndarray
+        The matrix.
+    structure : BlockStructure
+        The block structure.
+    q0 : ndarray, optional
+        Start direction.
+    sweeps : int
+        Coordinate sweeps.
+    grid : int
+        Grid points of each scan of ``[-1, 1]``.
+    rng : numpy.random.Generator or int, optional
+        Random phases of the start.
     """
     rng = np.random.default_rng(rng)
     nw, nz = structure.shape

@@ -10,7 +10,7 @@ The scalings are
 * ``G`` (``nw x nz``, Delta's shape): a full Hermitian ``k x k`` block on every repeated *real*
   scalar block, zero elsewhere.
 
-The upper-bound inequality is (DESIGN.md section 5)::
+The upper-bound inequality is (Fan, Tits & Doyle (1991); Young, Newlin & Doyle (1995))::
 
     M^H D_c M + j (G M - M^H G^H) - beta^2 D_r <= 0     =>     mu(M) <= beta.
 
@@ -223,9 +223,14 @@ def blas_threads(n: int | None = 1):
     """Context manager limiting BLAS threads to ``n`` while the mu stages run.
 
     The stages are many small dense factorisations; on a busy multi-core machine multi-threaded
-    OpenBLAS makes them several times slower (scipy's L-BFGS-B and triangular solves stalled for
-    milliseconds per call on the shared 2-core VM). Uses ``threadpoolctl`` when installed (the
+    OpenBLAS makes them several times slower (scipy's L-BFGS-B and triangular solves stall).
+    Uses ``threadpoolctl`` when installed (the
     previous limits are restored on exit); a no-op when it is absent or ``n`` is None.
+
+    Parameters
+    ----------
+    n : int or None
+        Number of BLAS threads (None: no limit).
 
     Examples
     --------
@@ -254,6 +259,17 @@ def osborne(M, structure: BlockStructure, *, maxiter: int = 50, rtol: float = 1e
 
     Returns one positive number per block (``D = diag(d_i I)``), normalised to geometric mean 1.
     Block norms get a tiny relative floor so the balancing stays bounded for reducible M.
+
+    Parameters
+    ----------
+    M : ndarray
+        The matrix.
+    structure : BlockStructure
+        The block structure.
+    maxiter : int
+        Maximum number of sweeps.
+    rtol : float
+        Relative change at which the sweeps stop.
 
     Examples
     --------

@@ -104,6 +104,11 @@ def lmi_is_large(structure: BlockStructure) -> bool:
     ``n`` rows; with only 1x1 (or small repeated) blocks ``m <= 2 n`` and the LMI is cheap, with a
     ``k x k`` repeated real block ``m`` grows like ``2 k^2``.
 
+    Parameters
+    ----------
+    structure : BlockStructure
+        The block structure.
+
     Examples
     --------
     >>> from mulft.blocks import BlockStructure, RealScalar, ComplexScalar
@@ -149,6 +154,27 @@ def upper_bound_stages(
     then stops as soon as one SDP improves ``lambda = beta^2`` by less than ``tol`` (the polish
     cannot change the convergence verdict by more than that); ``extra["lmi_stop"]`` says why the
     LMI stopped and ``method`` which stage produced the bound.
+
+    Parameters
+    ----------
+    M : ndarray
+        The matrix.
+    structure : BlockStructure
+        The block structure.
+    lmi : bool
+        Run the D-G LMI stage.
+    warm : dict, optional
+        Scalings of a previous call (warm start).
+    deadline : float, optional
+        ``time.perf_counter()`` value after which no new stage starts.
+    lower : float
+        A known lower bound (stops the stages once the gap is within ``tol``).
+    tol : float
+        Relative gap target.
+    solver : {'ipm', 'clarabel'}
+        SDP solver of the LMI stage.
+    descent : bool, optional
+        Run the descent stage (None: where it pays, see above).
     """
     basis = scaling_basis(structure)
     large = lmi_is_large(structure)

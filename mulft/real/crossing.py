@@ -46,24 +46,23 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from mulft.plant import Plant, as_2d, check_plant, close_blocks, plant_blocks
 from mulft.real.crossing_search import (
-    _axis_eig,
-    _kron_candidates,
-    _p11_candidates,
-    _refine,
-    _scalar_a,
-    _t_sweep_candidates,
-    _transversal,
+    axis_eigenvalue,
+    is_transversal,
+    kronecker_candidates,
+    p11_candidates,
+    refine_crossing,
+    scalar_closed_loop,
+    t_sweep_candidates,
 )
+from mulft.serialize import json_float
 
 __all__ = [
     "Crossing",
     "CrossingResult",
     "real_crossings",
-    "closed_loop_a",
     "parameter_crossings",
-    "RaySearchResult",
-    "real_ray_search",
 ]
 
 _KRON_MAX = 2500  # largest Kronecker pencil solved densely by default
@@ -100,9 +99,9 @@ class Crossing:
     def to_dict(self) -> dict:
         return {
             "t": float(self.t),
-            "omega_rad_s": _json_float(self.omega),
-            "eigenvalue": [_json_float(np.real(self.eigenvalue)), _json_float(np.imag(self.eigenvalue))],
-            "residual": _json_float(self.residual),
+            "omega_rad_s": json_float(self.omega),
+            "eigenvalue": [json_float(np.real(self.eigenvalue)), json_float(np.imag(self.eigenvalue))],
+            "residual": json_float(self.residual),
             "kind": self.kind,
             "crosses": self.crosses,
         }
@@ -152,146 +151,26 @@ class CrossingResult:
     def to_dict(self) -> dict:
         return {
             "crossings": [c.to_dict() for c in self.crossings],
-            "margin": _json_float(self.margin),
-            "margin_positive": _json_float(self.margin_positive),
-            "margin_negative": _json_float(self.margin_negative),
+            "margin": json_float(self.margin),
+            "margin_positive": json_float(self.margin_positive),
+            "margin_negative": json_float(self.margin_negative),
             "nominally_stable": bool(self.nominally_stable),
             "method": self.method,
             "n_candidates": int(self.n_candidates),
         }
 
 
-def _json_float(x):
-    x = float(x)
-    if np.isnan(x):
-        return None
-    if np.isinf(x):
-        return "inf" if x > 0 else "-inf"
-    return x
-
-
-def _as_2d(name, x, rows=None, cols=None):
-    x = np.asarray(x)
-    if x.ndim != 2:
-        raise ValueError(f"{name} must be a 2-D array, got shape {x.shape}")
-    if rows is not None and x.shape[0] != rows:
-        raise ValueError(f"{name} must have {rows} rows, got shape {x.shape}")
-    if cols is not None and x.shape[1] != cols:
-        raise ValueError(f"{name} must have {cols} columns, got shape {x.shape}")
-    if not np.all(np.isfinite(x)):
-        raise ValueError(f"{name} contains NaN or inf")
-    return x
-
-
-def _check_plant(a, b_w, c_z, d_zw):
-    a = _as_2d("A", a)
-    if a.shape[0] != a.shape[1]:
-        raise ValueError(f"A must be square, got shape {a.shape}")
-    nx = a.shape[0]
-    b_w = _as_2d("Bw", b_w, rows=nx)
-    c_z = _as_2d("Cz", c_z, cols=nx)
-    d_zw = _as_2d("Dzw", d_zw, rows=c_z.shape[0], cols=b_w.shape[1])
-    return a, b_w, c_z, d_zw
-
-
-def closed_loop_a(a, b_w, c_z, d_zw, delta) -> np.ndarray:
-    """``A + Bw Delta (I - Dzw Delta)^-1 Cz`` for a numeric Delta (shape ``(nw, nz)``).
-
-    Raises ValueError when ``I - Dzw Delta`` is singular (ill-posed loop).
-    """
-    a, b_w, c_z, d_zw = _check_plant(a, b_w, c_z, d_zw)
-    delta = np.asarray(delta)
-    if delta.shape != (b_w.shape[1], c_z.shape[0]):
-        raise ValueError(f"Delta must have shape {(b_w.shape[1], c_z.shape[0])}, got {delta.shape}")
-    nz = c_z.shape[0]
-    if nz == 0:
-        return a.astype(complex if np.iscomplexobj(delta) else float)
-    lhs = np.eye(nz) - d_zw @ delta
-    if np.linalg.cond(lhs) > 1e14:
-        raise ValueError("ill-posed loop: I - Dzw Delta is singular at this Delta")
-    return a + b_w @ delta @ np.linalg.solve(lhs, c_z)
-
-
-def plant_blocks(sys):
-    """``(A, Bw, Cz, Dzw, structure)`` of an uncertain state-space model.
-
-    ``sys`` is an :class:`mulft.UncertainStateSpace` (or any object with ``.a, .b_w, .c_z,
-    .d_zw, .structure``) or such a 5-tuple.
-    """
-    if isinstance(sys, tuple):
-        if len(sys) != 5:
-            raise ValueError("a plant tuple must be (A, Bw, Cz, Dzw, structure)")
-        a, b_w, c_z, d_zw, st = sys
-    else:
-        missing = [n for n in ("a", "b_w", "c_z", "d_zw", "structure") if not hasattr(sys, n)]
-        if missing:
-            raise TypeError(
-                f"expected an UncertainStateSpace-like object; {type(sys).__name__} lacks {missing}"
-            )
-        a, b_w, c_z, d_zw, st = sys.a, sys.b_w, sys.c_z, sys.d_zw, sys.structure
-    a, b_w, c_z, d_zw = _check_plant(a, b_w, c_z, d_zw)
-    if tuple(st.shape) != (b_w.shape[1], c_z.shape[0]):
-        raise ValueError(
-            f"structure shape {st.shape} does not match (nw, nz) = {(b_w.shape[1], c_z.shape[0])}"
-        )
-    return a, b_w, c_z, d_zw, st
-
-
-def close_blocks(a, b_w, c_z, d_zw, structure, values):
-    """Close the named blocks at numeric (normalised) values; the others stay open.
-
-    Returns ``(A', Bw', Cz', Dzw', structure')`` for the remaining blocks. Raises ValueError when
-    the partial loop is ill-posed.
-    """
-    from mulft.blocks import BlockStructure
-
-    st = structure
-    names = list(values)
-    if not names:
-        return a, b_w, c_z, d_zw, st
-    for n in names:
-        st.index(n)  # KeyError on unknown names
-    keep = [i for i, b in enumerate(st.blocks) if b.name not in values]
-    shut = [i for i, b in enumerate(st.blocks) if b.name in values]
-    w1 = np.concatenate([np.arange(st.row_offsets[i], st.row_offsets[i + 1]) for i in keep] or
-                        [np.zeros(0, int)]).astype(int)
-    z1 = np.concatenate([np.arange(st.col_offsets[i], st.col_offsets[i + 1]) for i in keep] or
-                        [np.zeros(0, int)]).astype(int)
-    w2 = np.concatenate([np.arange(st.row_offsets[i], st.row_offsets[i + 1]) for i in shut])
-    z2 = np.concatenate([np.arange(st.col_offsets[i], st.col_offsets[i + 1]) for i in shut])
-    sub = BlockStructure([st.blocks[i] for i in shut])
-    d2 = sub.delta({st.blocks[i].name: values[st.blocks[i].name] for i in shut})
-    lhs = np.eye(len(z2)) - d_zw[np.ix_(z2, w2)] @ d2
-    if np.linalg.cond(lhs) > 1e14:
-        raise ValueError(f"ill-posed loop when closing blocks {names} at the given values")
-    gain = d2 @ np.linalg.inv(lhs)
-    a2 = a + b_w[:, w2] @ gain @ c_z[z2]
-    b2 = b_w[:, w1] + b_w[:, w2] @ gain @ d_zw[np.ix_(z2, w1)]
-    c2 = c_z[z1] + d_zw[np.ix_(z1, w2)] @ gain @ c_z[z2]
-    dd = d_zw[np.ix_(z1, w1)] + d_zw[np.ix_(z1, w2)] @ gain @ d_zw[np.ix_(z2, w1)]
-    return a2, b2, c2, dd, BlockStructure([st.blocks[i] for i in keep])
-
-
-def scale_blocks(b_w, d_zw, structure, factors):
-    """Plant with block ``name``'s Delta scaled by ``factors[name]`` (columns of Bw, Dzw)."""
-    b_w = np.array(b_w, dtype=np.result_type(b_w, float), copy=True)
-    d_zw = np.array(d_zw, dtype=np.result_type(d_zw, float), copy=True)
-    for name, f in factors.items():
-        i = structure.index(name)
-        sl = structure.row_slice(i)
-        b_w[:, sl] *= f
-        d_zw[:, sl] *= f
-    return b_w, d_zw
-
-
-def real_crossings(a, b_w, c_z, d_zw, direction=None, *, method="auto", vtol=1e-6,
+def real_crossings(a, b_w=None, c_z=None, d_zw=None, direction=None, *, method="auto", vtol=1e-6,
                    check_crossing=True, t_range=(-2.0, 2.0)) -> CrossingResult:
     """All real ``t`` for which ``A(t D0)`` has an eigenvalue on the imaginary axis.
 
     Parameters
     ----------
-    a, b_w, c_z, d_zw : array_like
-        Plant blocks: ``A`` (nx, nx), ``Bw`` (nx, nw), ``Cz`` (nz, nx), ``Dzw`` (nz, nw).
+    a : array_like or Plant
+        ``A`` (nx, nx), or a :class:`mulft.Plant` (then ``b_w, c_z, d_zw`` are taken from it and
+        must not be given; pass ``direction`` by keyword).
+    b_w, c_z, d_zw : array_like
+        Plant blocks: ``Bw`` (nx, nw), ``Cz`` (nz, nx), ``Dzw`` (nz, nw).
     direction : array_like, optional
         Real perturbation direction ``D0`` of shape ``(nw, nz)``; default identity (one repeated
         real scalar ``w = t z``, needs ``nw == nz``).
@@ -314,7 +193,12 @@ def real_crossings(a, b_w, c_z, d_zw, direction=None, *, method="auto", vtol=1e-
         Verified crossings sorted by ``|t|`` and the margins (normalised units). A nominally
         unstable ``A`` gives ``margin = 0`` and ``nominally_stable = False``.
     """
-    a, b_w, c_z, d_zw = _check_plant(a, b_w, c_z, d_zw)
+    if isinstance(a, Plant):
+        if not (b_w is None and c_z is None and d_zw is None):
+            raise TypeError("real_crossings(plant, ...) takes the plant blocks from the Plant; "
+                            "pass direction by keyword")
+        a, b_w, c_z, d_zw = a.a, a.b_w, a.c_z, a.d_zw
+    a, b_w, c_z, d_zw = check_plant(a, b_w, c_z, d_zw)
     if np.iscomplexobj(a) or np.iscomplexobj(b_w) or np.iscomplexobj(c_z) or np.iscomplexobj(d_zw):
         raise TypeError("real_crossings needs a real plant (A, Bw, Cz, Dzw)")
     nw, nz = b_w.shape[1], c_z.shape[0]
@@ -323,7 +207,7 @@ def real_crossings(a, b_w, c_z, d_zw, direction=None, *, method="auto", vtol=1e-
             raise ValueError(f"a direction is needed when nw ({nw}) != nz ({nz})")
         d0 = np.eye(nw)
     else:
-        d0 = _as_2d("direction", direction, rows=nw, cols=nz)
+        d0 = as_2d("direction", direction, rows=nw, cols=nz)
         if np.iscomplexobj(d0):
             raise TypeError("direction must be real")
     rows = np.flatnonzero(np.any(d0 != 0, axis=1))
@@ -355,24 +239,24 @@ def _crossings_scalar(a, b, c, d, *, method="auto", vtol=1e-6, check_crossing=Tr
     if k == 0 or nx == 0:
         cands, ncand = np.zeros(0), 0
     elif method == "kronecker":
-        cands, ncand = _kron_candidates(a, b, c, d)
+        cands, ncand = kronecker_candidates(a, b, c, d)
     else:
-        cands, ncand = _p11_candidates(a, b, c, d)
-        c2, n2 = _t_sweep_candidates(a, b, c, d, *t_range)
+        cands, ncand = p11_candidates(a, b, c, d)
+        c2, n2 = t_sweep_candidates(a, b, c, d, *t_range)
         cands, ncand = np.concatenate([cands, c2]), ncand + n2
     res.n_candidates = ncand
     found = []
     for t in cands:
         if t == 0 or not np.isfinite(t):
             continue
-        t, _ = _refine(a, b, c, d, float(t))
+        t, _ = refine_crossing(a, b, c, d, float(t))
         try:
-            acl, _ = _scalar_a(a, b, c, d, t)
+            acl, _ = scalar_closed_loop(a, b, c, d, t)
         except np.linalg.LinAlgError:
             continue
         if not np.all(np.isfinite(acl)):
             continue
-        _, lam, r = _axis_eig(acl)
+        _, lam, r = axis_eigenvalue(acl)
         if r > vtol:
             continue
         if k and np.linalg.cond(np.eye(k) - t * d) > 1e10:
@@ -397,7 +281,7 @@ def _crossings_scalar(a, b, c, d, *, method="auto", vtol=1e-6, check_crossing=Tr
         for cr in uniq:
             if cr.kind == "illposed":
                 continue
-            cr.crosses = _transversal(a, b, c, d, cr.t, cr.eigenvalue)
+            cr.crosses = is_transversal(a, b, c, d, cr.t, cr.eigenvalue)
     res.crossings = uniq
     if res.nominally_stable:
         pos = [cr.t for cr in uniq if cr.t > 0]
@@ -421,6 +305,10 @@ def parameter_crossings(sys, block: str | None = None, *, fixed=None, method="au
     fixed : dict, optional
         Normalised values for the *other* blocks (default 0, i.e. nominal); they are closed into
         the plant first.
+    method : {'auto', 'kronecker', 'p11'}
+        See :func:`real_crossings`.
+    vtol : float
+        See :func:`real_crossings`.
 
     Returns
     -------
@@ -439,11 +327,5 @@ def parameter_crossings(sys, block: str | None = None, *, fixed=None, method="au
     unknown = sorted(set(fixed or {}) - set(st.names))
     if unknown:
         raise KeyError(f"unknown block name(s) {unknown}; structure has {st.names}")
-    a2, b2, c2, d2, st2 = close_blocks(a, b_w, c_z, d_zw, st, others)
-    return real_crossings(a2, b2, c2, d2, method=method, vtol=vtol)
+    return real_crossings(close_blocks(a, b_w, c_z, d_zw, st, others), method=method, vtol=vtol)
 
-
-# The multi-parameter ray search lives in mulft.real.ray_search (which imports the crossing solver from
-# here); it is re-exported so that ``from mulft.real.crossing import real_ray_search`` keeps working.
-# This import must stay at the bottom: mulft.real.ray_search needs the names defined above.
-from mulft.real.ray_search import RaySearchResult, real_ray_search  # noqa: E402

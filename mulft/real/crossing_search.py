@@ -1,4 +1,4 @@
-"""Candidate searches behind :func:`mulft.real.crossing.real_crossings` (private).
+"""Candidate searches behind :func:`mulft.real.crossing.real_crossings`.
 
 Each finder returns candidate parameter values ``t`` at which an eigenvalue of the closed loop
 ``A(t) = A + t B (I - t D)^-1 C`` may lie on the imaginary axis: the Kronecker-sum pencil (exact),
@@ -11,14 +11,36 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg as sla
 
+__all__ = ["scalar_closed_loop", "axis_eigenvalue", "is_transversal", "refine_crossing",
+           "kronecker_candidates", "p11_candidates", "t_sweep_candidates"]
 
-def _scalar_a(a, b, c, d, t):
+# Every function below takes the scalar loop (a, b, c, d) of ``A(t) = A + t B (I - t D)^-1 C``:
+# ``a`` (nx, nx), ``b`` (nx, k), ``c`` (k, nx), ``d`` (k, k).
+
+
+def scalar_closed_loop(a, b, c, d, t):
+    """``(A(t), I - t D)`` of the scalar loop.
+
+    Parameters
+    ----------
+    a, b, c, d : ndarray
+        The scalar loop (see the module notes).
+    t : float
+        The loop parameter.
+    """
     k = d.shape[0]
     lhs = np.eye(k) - t * d
     return a + t * (b @ np.linalg.solve(lhs, c)), lhs
 
 
-def _axis_eig(acl):
+def axis_eigenvalue(acl):
+    """Eigenvalues of ``acl``, the one nearest the imaginary axis and its relative distance.
+
+    Parameters
+    ----------
+    acl : ndarray
+        A closed-loop state matrix.
+    """
     ev = np.linalg.eigvals(acl)
     scale = max(np.linalg.norm(acl, 1), 1e-300)
     rel = np.abs(ev.real) / np.maximum(np.abs(ev), 1e-6 * scale)
@@ -32,13 +54,23 @@ def _n_unstable(acl, tol=1e-9):
     return int(np.sum(ev.real > tol * scale))
 
 
-def _transversal(a, b, c, d, t, lam):
-    """True when the eigenvalue ``lam`` (on the axis at ``t``) moves across the axis at ``t``.
+def is_transversal(a, b, c, d, t, lam):
+    """Parameters ``a, b, c, d`` (the scalar loop), ``t`` (the crossing) and ``lam`` (the axis
+    eigenvalue there). True when the eigenvalue ``lam`` (on the axis at ``t``) moves across the axis at ``t``.
 
     Scale-aware: the real part of the eigenvalue tracked from ``lam`` is compared on both sides
     of ``t`` with steps ``h = rel * |t|`` (``rel`` = 1e-6 ... 1e-3, the first step whose change is
     resolved relative to ``|lam|`` wins). A fixed absolute threshold (the old test) wrongly gave
     ``False`` for small ``|t|`` or large ``||A||``. Returns None when it cannot be decided.
+
+    Parameters
+    ----------
+    a, b, c, d : ndarray
+        The scalar loop.
+    t : float
+        The crossing.
+    lam : complex
+        The axis eigenvalue at ``t``.
     """
     lam = complex(lam)
     if not np.isfinite(lam):
@@ -47,8 +79,8 @@ def _transversal(a, b, c, d, t, lam):
     for rel in (1e-6, 1e-5, 1e-4, 1e-3):
         h = rel * max(abs(t), 1e-12)
         try:
-            ev1 = np.linalg.eigvals(_scalar_a(a, b, c, d, t - h)[0])
-            ev2 = np.linalg.eigvals(_scalar_a(a, b, c, d, t + h)[0])
+            ev1 = np.linalg.eigvals(scalar_closed_loop(a, b, c, d, t - h)[0])
+            ev2 = np.linalg.eigvals(scalar_closed_loop(a, b, c, d, t + h)[0])
         except np.linalg.LinAlgError:
             return None
         r1 = ev1[int(np.argmin(np.abs(ev1 - lam)))].real
@@ -63,14 +95,24 @@ def _transversal(a, b, c, d, t, lam):
     return None
 
 
-def _refine(a, b, c, d, t, n_iter=4):
-    """Newton steps on Re lambda(t) for the eigenvalue nearest the axis; keep the best t."""
+def refine_crossing(a, b, c, d, t, n_iter=4):
+    """Newton steps on Re lambda(t) for the eigenvalue nearest the axis; keep the best t.
+
+    Parameters
+    ----------
+    a, b, c, d : ndarray
+        The scalar loop.
+    t : float
+        Starting value.
+    n_iter : int
+        Maximum number of Newton steps.
+    """
     try:
-        acl, lhs = _scalar_a(a, b, c, d, t)
+        acl, lhs = scalar_closed_loop(a, b, c, d, t)
     except np.linalg.LinAlgError:
         return t, None
     best_t = t
-    _, lam, best_r = _axis_eig(acl)
+    _, lam, best_r = axis_eigenvalue(acl)
     for _ in range(n_iter):
         if best_r < 1e-13:
             break
@@ -90,10 +132,10 @@ def _refine(a, b, c, d, t, n_iter=4):
             break
         t = t_new
         try:
-            acl, lhs = _scalar_a(a, b, c, d, t)
+            acl, lhs = scalar_closed_loop(a, b, c, d, t)
         except np.linalg.LinAlgError:
             break
-        _, lam_new, r = _axis_eig(acl)
+        _, lam_new, r = axis_eigenvalue(acl)
         if r < best_r:
             best_r, best_t, lam = r, t, lam_new
         else:
@@ -101,7 +143,14 @@ def _refine(a, b, c, d, t, n_iter=4):
     return best_t, best_r
 
 
-def _kron_candidates(a, b, c, d):
+def kronecker_candidates(a, b, c, d):
+    """Real ``t`` where the Kronecker sum ``F(t) (x) E + E (x) F(t)`` is singular, and their count.
+
+    Parameters
+    ----------
+    a, b, c, d : ndarray
+        The scalar loop.
+    """
     nx, k = a.shape[0], d.shape[0]
     if k == 0:
         return np.zeros(0), 0
@@ -136,8 +185,16 @@ def _kron_candidates(a, b, c, d):
     return np.unique(np.round(tt[real].real, 14)), int(real.sum())
 
 
-def _p11_candidates(a, b, c, d, omega_grid=None):
-    """Real eigenvalues of M(j w) = d + c (j w I - a)^-1 b by grid + Brent, plus w = 0."""
+def p11_candidates(a, b, c, d, omega_grid=None):
+    """Real eigenvalues of M(j w) = d + c (j w I - a)^-1 b by grid + Brent, plus w = 0.
+
+    Parameters
+    ----------
+    a, b, c, d : ndarray
+        The scalar loop.
+    omega_grid : ndarray, optional
+        Frequency grid in rad/s (default: built from the poles of ``a``).
+    """
     from scipy.optimize import linear_sum_assignment, minimize_scalar
 
     nx = a.shape[0]
@@ -205,7 +262,7 @@ def _branch_bisect(a, b, c, d, t1, t2, l1, l2, n_iter=60):
             break
         tm = 0.5 * (t1 + t2)
         try:
-            ev = np.linalg.eigvals(_scalar_a(a, b, c, d, tm)[0])
+            ev = np.linalg.eigvals(scalar_closed_loop(a, b, c, d, tm)[0])
         except np.linalg.LinAlgError:
             return None
         lm = ev[int(np.argmin(np.abs(ev - 0.5 * (l1 + l2))))]
@@ -216,7 +273,7 @@ def _branch_bisect(a, b, c, d, t1, t2, l1, l2, n_iter=60):
     return 0.5 * (t1 + t2)
 
 
-def _t_sweep_candidates(a, b, c, d, t_lo, t_hi, n0=201, max_depth=6, max_evals=20000):
+def t_sweep_candidates(a, b, c, d, t_lo, t_hi, n0=201, max_depth=6, max_evals=20000):
     """Crossings in ``[t_lo, t_hi]`` by tracking the eigenvalues of ``A(t)`` along ``t``.
 
     ``A(t)`` is sampled on ``n0`` points; eigenvalues of neighbouring samples are paired by a
@@ -226,6 +283,19 @@ def _t_sweep_candidates(a, b, c, d, t_lo, t_hi, n0=201, max_depth=6, max_evals=2
     samples (and every change of the number of right-half-plane eigenvalues) gives a bracket that
     is bisected. Grid-free in frequency; it can only miss a branch that crosses the axis twice
     between two samples (a stability window narrower than the final ``t`` spacing).
+
+    Parameters
+    ----------
+    a, b, c, d : ndarray
+        The scalar loop.
+    t_lo, t_hi : float
+        The interval of ``t``.
+    n0 : int
+        Initial number of samples.
+    max_depth : int
+        Maximum number of refinements of an interval.
+    max_evals : int
+        Budget of eigenvalue solves.
     """
     from scipy.optimize import linear_sum_assignment
 
@@ -239,7 +309,7 @@ def _t_sweep_candidates(a, b, c, d, t_lo, t_hi, n0=201, max_depth=6, max_evals=2
             return None
         n_ev[0] += 1
         try:
-            ev = np.linalg.eigvals(_scalar_a(a, b, c, d, t)[0])
+            ev = np.linalg.eigvals(scalar_closed_loop(a, b, c, d, t)[0])
         except np.linalg.LinAlgError:
             return None
         return ev if np.all(np.isfinite(ev)) else None

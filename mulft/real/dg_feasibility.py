@@ -19,14 +19,26 @@ from __future__ import annotations
 
 import numpy as np
 
-from mulft.real.intervals import _neg_def, _phi
+from mulft.real.intervals import dg_phi, negative_definite_pencil
 
-__all__ = ["DGFeasibility"]
+__all__ = ["DGFeasibility", "structured_balance"]
 
 
-def _balance(m, st, n_iter=20, bound=1e4):
+def structured_balance(m, st, n_iter=20, bound=1e4):
     """Positive diagonal ``s`` (free inside scalar blocks, one value per full block) with
-    ``diag(s) M diag(s)^-1`` balanced (Osborne); mu and the D-G bound are invariant."""
+    ``diag(s) M diag(s)^-1`` balanced (Osborne); mu and the D-G bound are invariant.
+
+    Parameters
+    ----------
+    m : ndarray
+        The square matrix ``M``.
+    st : BlockStructure
+        Its block structure.
+    n_iter : int
+        Osborne sweeps.
+    bound : float
+        ``s`` is clipped to ``[1/bound, bound]``.
+    """
     n = m.shape[0]
     groups = []
     for i, b in enumerate(st.blocks):
@@ -86,11 +98,10 @@ class DGFeasibility:
 
     * ``"clarabel"``: the SDP ``min t`` s.t. ``Phi <= t I``, ``D >= eps I``, ``trace D = n``,
       ``t >= -1`` in Clarabel's conic form (exact optimum; its dense KKT system grows with the
-      square of the number of scaling parameters: more than 5 minutes per solve at n = 44 with a
-      32x repeated block);
+      square of the number of scaling parameters, so it is slow for large repeated blocks);
     * ``"descent"``: smoothed ``lambda_max`` descent over the same scalings
       (:func:`mulft.bounds.descent.dg_descent`), warm-started from the last certificate found (the
-      previous bisection step or the neighbouring frequency) -- tenths of a second at that size.
+      previous bisection step or the neighbouring frequency), much cheaper at those sizes.
 
     ``"auto"`` (default) takes Clarabel below ``max_clarabel`` scaling parameters and descent
     above. Before either, the certificates found so far (at most ``n_reuse``, newest first) are
@@ -98,6 +109,21 @@ class DGFeasibility:
     certifies as it is, at the cost of one Cholesky and one eigenvalue decomposition. Whatever
     produced it, a certificate counts only when the numpy check
     ``lambda_max(Phi, D) < -margin`` (default 1e-6) passes on the unbalanced matrix.
+
+    Parameters
+    ----------
+    structure : BlockStructure
+        The block structure.
+    eps : float
+        Lower bound ``D >= eps I`` of the SDP.
+    solver : {'auto', 'clarabel', 'descent'}
+        Back end (``auto``: descent first, Clarabel while the structure is small).
+    max_clarabel : int
+        Largest number of scaling parameters given to Clarabel.
+    n_reuse : int
+        Recent certificates tried before a new solve.
+    margin : float
+        A certificate is accepted only with ``lambda_max(Phi) < -margin``.
     """
 
     def __init__(self, structure, *, eps=1e-5, solver="auto", max_clarabel=300, n_reuse=6, margin=1e-6):
@@ -141,7 +167,7 @@ class DGFeasibility:
         """``(ok, lam)``: numpy check of a certificate ``(D, G)`` on ``m`` at level 1, strict by
         ``margin``: a certificate that is negative only at round-off level (e.g. a stored one at
         its own Hamiltonian interval end) would let an interval cover step over a crossing."""
-        ok, lam = _neg_def(_phi(m, (d, d), g, 1.0), d)
+        ok, lam = negative_definite_pencil(dg_phi(m, (d, d), g, 1.0), d)
         return bool(ok and lam < -self.margin), lam
 
     def solve(self, m):
@@ -157,7 +183,7 @@ class DGFeasibility:
                 self.n_reused += 1
                 return True, d, g, lam
         self.n_solves += 1
-        s = _balance(m, self.structure)
+        s = structured_balance(m, self.structure)
         mb = (s[:, None] * m) / s[None, :]
         try:
             got = self._solve_clarabel(mb) if self.solver == "clarabel" else self._solve_descent(mb)

@@ -4,7 +4,7 @@ A constant pair of scalings ``(D, G)`` certifies ``mu(M(j w)) <= beta`` at every
 
     Phi(w) = [M(jw); I]^H Pi [M(jw); I] < 0,     Pi = [[D, -jG], [jG, -beta^2 D]],
 
-i.e. ``M^H D M + j (G M - M^H G) - beta^2 D < 0`` (DESIGN.md section 5). With the state-space
+i.e. ``M^H D M + j (G M - M^H G) - beta^2 D < 0`` (Fan, Tits & Doyle (1991)). With the state-space
 data of ``M`` (``A, Bw, Cz, Dzw``) the frequencies where ``det Phi(w) = 0`` are exactly the
 imaginary-axis eigenvalues of the Hamiltonian matrix (KYP)
 
@@ -27,15 +27,27 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from mulft.real.crossing import _json_float
+from mulft.plant import plant_freqresp
+from mulft.serialize import json_float
 
 __all__ = ["CertifiedInterval", "AxisCertificate", "hamiltonian_crossings", "certify_interval",
-           "certify_axis"]
+           "certify_axis", "dg_phi", "negative_definite_pencil", "gap_probe", "guarded_intervals",
+           "first_gap"]
 
 
 @dataclass
 class CertifiedInterval:
-    """``mu(M(jw)) <= level`` for all ``w`` in ``(lo, hi)`` (closed at 0 and at inf)."""
+    """``mu(M(jw)) <= level`` for all ``w`` in ``(lo, hi)`` (closed at 0 and at inf).
+
+    Parameters
+    ----------
+    lo, hi : float
+        Ends of the interval (rad/s).
+    level : float
+        The certified level.
+    omega0 : float
+        Frequency (rad/s) of the certificate.
+    """
 
     lo: float
     hi: float
@@ -47,7 +59,7 @@ class CertifiedInterval:
             np.isinf(w) and np.isinf(self.hi))
 
     def to_dict(self):
-        return {"lo_rad_s": _json_float(self.lo), "hi_rad_s": _json_float(self.hi),
+        return {"lo_rad_s": json_float(self.lo), "hi_rad_s": json_float(self.hi),
                 "level": float(self.level), "omega0_rad_s": float(self.omega0)}
 
 
@@ -67,6 +79,8 @@ class AxisCertificate:
     n_solves : int
         mu evaluations made in the gaps.
     method : str
+    worst_omega : float
+        Frequency (rad/s) of the highest certified level, NaN when unknown.
     """
 
     level: float
@@ -78,22 +92,43 @@ class AxisCertificate:
     worst_omega: float = np.nan
 
     def to_dict(self):
-        return {"level": _json_float(self.level), "certified": bool(self.certified),
+        return {"level": json_float(self.level), "certified": bool(self.certified),
                 "intervals": [iv.to_dict() for iv in self.intervals],
-                "gaps": [[_json_float(a), _json_float(b)] for a, b in self.gaps],
+                "gaps": [[json_float(a), json_float(b)] for a, b in self.gaps],
                 "n_solves": int(self.n_solves), "method": self.method,
-                "worst_omega_rad_s": _json_float(self.worst_omega)}
+                "worst_omega_rad_s": json_float(self.worst_omega)}
 
 
-def _phi(m, dd, g, beta):
-    """``M^H D_c M + j (G M - M^H G^H) - beta^2 D_r`` with ``dd = (D_r, D_c)``."""
+def dg_phi(m, dd, g, beta):
+    """``M^H D_c M + j (G M - M^H G^H) - beta^2 D_r`` with ``dd = (D_r, D_c)``: the D-G matrix of
+    Fan, Tits & Doyle (1991) whose negative definiteness certifies ``mu(M) < beta``.
+
+    Parameters
+    ----------
+    m : ndarray
+        The matrix ``M``.
+    dd : (ndarray, ndarray)
+        The scalings ``(D_r, D_c)``.
+    g : ndarray
+        The scaling ``G``.
+    beta : float
+        The level.
+    """
     d_r, d_c = dd
     gm = g @ m
     return m.conj().T @ d_c @ m + 1j * (gm - gm.conj().T) - beta**2 * d_r
 
 
-def _neg_def(x, d):
-    """Largest eigenvalue of the Hermitian pencil (x, d) < 0 (d > 0)."""
+def negative_definite_pencil(x, d):
+    """Largest eigenvalue of the Hermitian pencil (x, d) < 0 (d > 0): ``(verdict, lambda_max)``.
+
+    Parameters
+    ----------
+    x : ndarray
+        Hermitian matrix (symmetrised here).
+    d : ndarray
+        Positive definite matrix (a failed Cholesky gives ``(False, inf)``).
+    """
     x = (x + x.conj().T) / 2
     try:
         lc = np.linalg.cholesky((d + d.conj().T) / 2)
@@ -112,6 +147,21 @@ def hamiltonian_crossings(a, b_w, c_z, d_zw, dd, g, beta, *, rtol=1e-6, floor=1e
     An eigenvalue ``ev`` of H counts as imaginary when ``|Re ev| <= rtol max(|ev|, floor ||H||_1)``
     (generous: an extra frequency only shortens an interval). Raises ValueError when
     ``R = Phi(inf)`` is singular (then perturb ``beta``).
+
+    Parameters
+    ----------
+    a, b_w, c_z, d_zw : ndarray
+        Plant blocks.
+    dd : (ndarray, ndarray)
+        The scalings ``(D_r, D_c)``.
+    g : ndarray
+        The scaling ``G``.
+    beta : float
+        The level.
+    rtol : float
+        Relative tolerance of the imaginary-axis test.
+    floor : float
+        Floor of the scale of that test, relative to ``||H||_1``.
     """
     nx = a.shape[0]
     if nx == 0:
@@ -133,7 +183,7 @@ def hamiltonian_crossings(a, b_w, c_z, d_zw, dd, g, beta, *, rtol=1e-6, floor=1e
             d_zw = lc.conj().T @ d_zw @ li.conj().T
             g = li @ g @ li.conj().T
             d_r = d_c = np.eye(d_r.shape[0], dtype=complex)
-    r = _phi(d_zw.astype(complex), (d_r, d_c), g, beta)
+    r = dg_phi(d_zw.astype(complex), (d_r, d_c), g, beta)
     r = (r + r.conj().T) / 2
     if lc is not None:
         # D = I after the congruence: R is singular when an eigenvalue is tiny against that
@@ -161,10 +211,8 @@ def hamiltonian_crossings(a, b_w, c_z, d_zw, dd, g, beta, *, rtol=1e-6, floor=1e
 
 def _interval_at(plant, m0, w0, d, g, level, omega_scale):
     """Certified interval around w0 at `level` from (D, G), or None."""
-    from mulft.sweep import plant_freqresp
-
     a, b_w, c_z, d_zw = plant
-    ok, _ = _neg_def(_phi(m0, d, g, level), d[0])
+    ok, _ = negative_definite_pencil(dg_phi(m0, d, g, level), d[0])
     if not ok:
         return None
     try:
@@ -176,8 +224,8 @@ def _interval_at(plant, m0, w0, d, g, level, omega_scale):
     lo = float(below.max()) if below.size else 0.0
     hi = float(above.min()) if above.size else np.inf
     if not np.isfinite(hi):
-        rinf = _phi(d_zw.astype(complex), d, g, level)
-        if not _neg_def(rinf, d[0])[0]:
+        rinf = dg_phi(d_zw.astype(complex), d, g, level)
+        if not negative_definite_pencil(rinf, d[0])[0]:
             hi = max(w0, omega_scale) * 1e3
     # sampled sanity check inside the interval (guards against a missed imaginary eigenvalue)
     top = hi if np.isfinite(hi) else max(w0, omega_scale) * 1e4
@@ -190,7 +238,7 @@ def _interval_at(plant, m0, w0, d, g, level, omega_scale):
         except ValueError:
             return None
         for m in ms:
-            if not _neg_def(_phi(m, d, g, level), d[0])[0]:
+            if not negative_definite_pencil(dg_phi(m, d, g, level), d[0])[0]:
                 return None
     return CertifiedInterval(lo, hi, float(level), float(w0))
 
@@ -217,7 +265,25 @@ def _certificate(res, m, structure):
 
 def certify_interval(plant, m0, w0, res, level, structure, omega_scale=1.0):
     """Interval around ``w0`` certified at ``level`` by the certificate of ``res`` (a MuResult);
-    falls back to ``D = I, G = 0``. Returns a :class:`CertifiedInterval` or None."""
+    falls back to ``D = I, G = 0``. Returns a :class:`CertifiedInterval` or None.
+
+    Parameters
+    ----------
+    plant : (A, Bw, Cz, Dzw)
+        Plant blocks.
+    m0 : ndarray
+        ``M(j w0)``.
+    w0 : float
+        Frequency (rad/s) of the certificate.
+    res : MuResult
+        A result with the scalings ``D``, ``G`` (``D_c``) at ``w0``.
+    level : float
+        The level to certify.
+    structure : BlockStructure
+        The block structure.
+    omega_scale : float
+        Typical frequency (rad/s) for relative tolerances.
+    """
     d, g = _certificate(res, m0, structure)
     iv = _interval_at(plant, m0, w0, d, g, level, omega_scale)
     if iv is None:
@@ -227,8 +293,18 @@ def certify_interval(plant, m0, w0, res, level, structure, omega_scale=1.0):
     return iv
 
 
-def _gap_probe(gap, intervals, omega_scale):
-    """Frequency [rad/s] at which to probe an uncovered gap (lo, hi) of the axis next."""
+def gap_probe(gap, intervals, omega_scale):
+    """Frequency [rad/s] at which to probe an uncovered gap (lo, hi) of the axis next.
+
+    Parameters
+    ----------
+    gap : (float, float)
+        The gap (from :func:`first_gap`).
+    intervals : list of CertifiedInterval
+        The intervals certified so far.
+    omega_scale : float
+        Typical frequency (rad/s) used to step into an unbounded gap.
+    """
     g0, g1 = gap
     if g0 == 0 and not any(iv.contains(0.0) for iv in intervals):
         return 0.0
@@ -241,12 +317,20 @@ def _gap_probe(gap, intervals, omega_scale):
     return 0.5 * (g0 + g1)
 
 
-def _guarded(intervals, guard=1e-7):
+def guarded_intervals(intervals, guard=1e-7):
     """The intervals shrunk by a relative guard band (``lo (1 + guard)``, ``hi (1 - guard)``; an
     interval whose centre frequency falls outside is dropped; ``lo = 0`` stays closed). A cover
     is only accepted when these still cover the axis: two intervals that merely touch (ends equal
     to round-off, e.g. a certificate whose ``lambda_max(Phi)`` touches 0 at one frequency) leave
-    a point that no certificate covers strictly, and the cover goes on to probe it."""
+    a point that no certificate covers strictly, and the cover goes on to probe it.
+
+    Parameters
+    ----------
+    intervals : list of CertifiedInterval
+        The certified intervals.
+    guard : float
+        Relative guard band.
+    """
     out = []
     for iv in intervals:
         lo = iv.lo * (1 + guard) if iv.lo > 0 else 0.0
@@ -256,8 +340,14 @@ def _guarded(intervals, guard=1e-7):
     return out
 
 
-def _first_gap(intervals):
-    """First uncovered point/range of [0, inf]: (g0, g1) or None when covered."""
+def first_gap(intervals):
+    """First uncovered point/range of [0, inf]: (g0, g1) or None when covered.
+
+    Parameters
+    ----------
+    intervals : list of CertifiedInterval
+        The certified intervals.
+    """
     cur, cur_closed = 0.0, True  # need to cover `cur` itself when cur_closed
     ivs = sorted(intervals, key=lambda iv: iv.lo)
     while True:
@@ -292,13 +382,17 @@ def certify_axis(plant, structure, solver, level, seeds=(), *, tol=1e-3, etol=2e
         When a gap point has ``upper >= level`` the level is raised to ``(1 + etol) * upper``.
     max_solves : int
         Budget of new mu evaluations.
+    tol : float
+        Relative gap target of the solver.
+    omega_scale : float
+        Typical frequency (rad/s) used to step into unbounded gaps.
+    mu_options : dict, optional
+        Passed to the solver.
 
     Returns
     -------
     AxisCertificate
     """
-    from mulft.sweep import plant_freqresp
-
     a, b_w, c_z, d_zw = plant
     opts = dict(mu_options or {})
     intervals, n_solves, worst = [], 0, np.nan
@@ -309,7 +403,7 @@ def certify_axis(plant, structure, solver, level, seeds=(), *, tol=1e-3, etol=2e
             if iv is not None:
                 intervals.append(iv)
     while True:
-        gap = _first_gap(intervals)
+        gap = first_gap(intervals)
         if gap is None:
             return AxisCertificate(level, True, intervals, [], n_solves, worst_omega=worst)
         if n_solves >= max_solves:
@@ -319,9 +413,9 @@ def certify_axis(plant, structure, solver, level, seeds=(), *, tol=1e-3, etol=2e
                 hi = gap[1] if gap[1] > gap[0] else gap[0] * (1 + 1e-9) + 1e-12
                 cover.append(CertifiedInterval(gap[0], hi, np.inf, gap[0]))
                 cover.append(CertifiedInterval(max(gap[0] - 1e-12, 0), hi, np.inf, gap[0]))
-                gap = _first_gap(cover)
+                gap = first_gap(cover)
             return AxisCertificate(level, False, intervals, gaps, n_solves, worst_omega=worst)
-        w = _gap_probe(gap, intervals, omega_scale)
+        w = gap_probe(gap, intervals, omega_scale)
         try:
             m = plant_freqresp(a, b_w, c_z, d_zw, np.array([w]))[0]
         except ValueError:

@@ -28,7 +28,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mulft.real.crossing import Crossing, _json_float, close_blocks, closed_loop_a, plant_blocks, real_crossings
+from mulft.plant import close_blocks, closed_loop_a, plant_blocks
+from mulft.real.crossing import Crossing, real_crossings
+from mulft.serialize import json_float
 
 __all__ = ["RaySearchResult", "real_ray_search"]
 
@@ -60,9 +62,9 @@ class RaySearchResult:
 
     def to_dict(self) -> dict:
         return {
-            "alpha": _json_float(self.alpha),
+            "alpha": json_float(self.alpha),
             "values": {k: float(v) for k, v in self.values.items()},
-            "omega_rad_s": _json_float(self.omega),
+            "omega_rad_s": json_float(self.omega),
             "crossing": None if self.crossing is None else self.crossing.to_dict(),
             "n_evals": int(self.n_evals),
         }
@@ -111,6 +113,8 @@ def real_ray_search(sys, *, scaled=None, starts=None, n_random=8, max_corners=64
     screen : bool
         Pattern-search trial points are first checked by one eigenvalue solve of the model at
         the current best size (both signs); only those unstable there get an exact crossing.
+    rng : int or numpy.random.Generator
+        Seed of the random starts.
 
     Notes
     -----

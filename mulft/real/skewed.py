@@ -4,7 +4,7 @@ For a family of intervals of the *scaled* blocks (normalised units)
 
 * symmetric: ``delta in [-s, s]`` (the classical skewed mu), or
 * one-sided: ``delta in [a0, a0 + s]`` (``direction=+1``) or ``[a0 - s, a0]`` (``-1``), the natural
-  set for a flight parameter that increases from a start value (DESIGN.md section 5),
+  set for a flight parameter that increases from a start value (Lind & Brenner (1999)),
 
 with all other blocks in their unit ball, :func:`certified_skewed_margin` returns the largest
 ``s`` it can *certify*: the model is stable for every admissible perturbation. The scaled blocks
@@ -48,58 +48,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from mulft.real.crossing import _json_float, plant_blocks
-from mulft.real.dg_feasibility import DGFeasibility, _balance
-from mulft.real.intervals import AxisCertificate, _first_gap, _gap_probe, _guarded, certify_interval
-from mulft.sweep import default_frequency_grid, plant_freqresp
+from mulft.plant import default_frequency_grid, plant_blocks, plant_freqresp
+from mulft.real.dg_feasibility import DGFeasibility, structured_balance
+from mulft.real.intervals import AxisCertificate, certify_interval, first_gap, gap_probe, guarded_intervals
+from mulft.real.recenter import recenter_plant, skewed_interval
+from mulft.serialize import json_float
 
-__all__ = ["DGFeasibility", "SkewedCertificate", "certified_skewed_margin", "recenter_plant",
-           "scaled_names", "skewed_interval"]
-
-
-# ----------------------------------------------------------------------------------------------
-# re-centring
-# ----------------------------------------------------------------------------------------------
-
-def skewed_interval(s, mode="symmetric", anchor=0.0, direction=1):
-    """Normalised interval ``(lo, hi)`` of the scaled blocks for size ``s``."""
-    if mode == "symmetric":
-        return -s, s
-    if direction > 0:
-        return anchor, anchor + s
-    return anchor - s, anchor
-
-
-def _center_radius(st, scaled, lo, hi):
-    nw, nz = st.shape
-    c = np.zeros(nw)
-    r = np.ones(nw)
-    for n in scaled:
-        sl = st.row_slice(st.index(n))
-        c[sl] = 0.5 * (lo + hi)
-        r[sl] = 0.5 * (hi - lo)
-    return c, r
-
-
-def recenter_plant(a, b_w, c_z, d_zw, st, scaled, lo, hi):
-    """Plant with the scaled blocks re-normalised on ``[lo, hi]`` (``delta = c + r delta'``).
-
-    ``E = (I - Dzw C)^-1``; ``A' = A + Bw C E Cz``, ``Bw' = Bw (I + C E Dzw) R``, ``Cz' = E Cz``,
-    ``Dzw' = E Dzw R`` with ``C = diag(c)``, ``R = diag(r)`` on the scaled rows. Only real scalar
-    blocks can be scaled. Raises ValueError when the loop is ill-posed at the centre.
-    """
-    c, r = _center_radius(st, scaled, lo, hi)
-    nz = c_z.shape[0]
-    cm = np.diag(c)
-    lhs = np.eye(nz) - d_zw @ cm
-    if np.linalg.cond(lhs) > 1e12:
-        raise ValueError("ill-posed loop at the centre of the interval")
-    e = np.linalg.inv(lhs)
-    a2 = a + b_w @ cm @ e @ c_z
-    b2 = (b_w @ (np.eye(b_w.shape[1]) + cm @ e @ d_zw)) * r[None, :]
-    c2 = e @ c_z
-    d2 = (e @ d_zw) * r[None, :]
-    return a2, b2, c2, d2
+__all__ = ["SkewedCertificate", "certified_skewed_margin", "scaled_names"]
 
 
 @dataclass
@@ -138,7 +93,7 @@ def _cover(pl, st, prob, grid, max_solves, known=None):
         # the same certificate in balanced coordinates (a constant diagonal congruence in the
         # commutant, so the interval is the same): D with a wide dynamic range (balancing of
         # nearly decoupled channels) would otherwise make the Hamiltonian ill-conditioned
-        sb = _balance(m, st)
+        sb = structured_balance(m, st)
         plb = (pl[0], pl[1] / sb[None, :], sb[:, None] * pl[2], sb[:, None] * pl[3] / sb[None, :])
         mb = sb[:, None] * m / sb[None, :]
         out = sb[:, None] * sb[None, :]
@@ -162,12 +117,12 @@ def _cover(pl, st, prob, grid, max_solves, known=None):
             intervals.append(iv)
     while True:
         # gaps of the guard-banded intervals: touching ends (equal to round-off) are probed afresh
-        gap = _first_gap(_guarded(intervals))
+        gap = first_gap(guarded_intervals(intervals))
         if gap is None:
             return AxisCertificate(1.0, True, intervals, [], spent(), "hamiltonian-skewed"), np.nan
         if spent() >= max_solves or probes >= 4 * max_solves + len(grid):
             return AxisCertificate(1.0, False, intervals, [gap], spent(), "hamiltonian-skewed"), np.nan
-        w = _gap_probe(gap, intervals, scale)
+        w = gap_probe(gap, intervals, scale)
         try:
             m = plant_freqresp(*pl, np.array([w]))[0]
         except ValueError:
@@ -226,13 +181,13 @@ class SkewedCertificate:
     n_reused: int = 0
 
     def to_dict(self) -> dict:
-        return {"lower": _json_float(self.lower), "interval": [_json_float(x) for x in self.interval],
-                "certified": bool(self.certified), "s_max": _json_float(self.s_max),
-                "frequencies_rad_s": [_json_float(w) for w in self.frequencies],
-                "s_at": [_json_float(x) for x in self.s_at],
+        return {"lower": json_float(self.lower), "interval": [json_float(x) for x in self.interval],
+                "certified": bool(self.certified), "s_max": json_float(self.s_max),
+                "frequencies_rad_s": [json_float(w) for w in self.frequencies],
+                "s_at": [json_float(x) for x in self.s_at],
                 "axis": None if self.axis is None else self.axis.to_dict(),
                 "n_sdp": int(self.n_sdp), "timings_s": dict(self.timings), "message": self.message,
-                "pieces": [[_json_float(x) for x in p] for p in self.pieces],
+                "pieces": [[json_float(x) for x in p] for p in self.pieces],
                 "n_reused": int(self.n_reused)}
 
     def plot(self, ax=None):
@@ -265,6 +220,15 @@ def scaled_names(st, scaled, *, real_scalar=False):
     >>> from mulft import BlockStructure, RealScalar
     >>> scaled_names(BlockStructure([RealScalar("a"), RealScalar("b")]), "b")
     ['b']
+
+    Parameters
+    ----------
+    st : BlockStructure
+        The block structure.
+    scaled : str or list of str
+        The names.
+    real_scalar : bool
+        Require real scalar blocks.
     """
     scaled = [scaled] if isinstance(scaled, str) else list(scaled)
     if not scaled:
@@ -428,6 +392,12 @@ def certified_skewed_margin(sys, scaled, *, mode="symmetric", anchor=0.0, direct
     max_time : float, optional
         Seconds after which no new piece starts and a piece under way gives up between its
         frequency steps (the chain certified so far is returned).
+    anchor : float
+        Start of a one-sided interval (normalised).
+    direction : {1, -1}
+        Side of a one-sided interval.
+    n_grid : int
+        Points of the initial frequency grid (when ``omega`` is None).
 
     Returns
     -------

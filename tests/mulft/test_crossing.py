@@ -9,13 +9,9 @@ import pytest
 
 from mulft import Parameter, UncertainStateSpace
 from mulft.blocks import BlockStructure, RealScalar
-from mulft.real.crossing import (
-    close_blocks,
-    closed_loop_a,
-    parameter_crossings,
-    real_crossings,
-    real_ray_search,
-)
+from mulft.plant import close_blocks, closed_loop_a
+from mulft.real.crossing import parameter_crossings, real_crossings
+from mulft.real.ray_search import real_ray_search
 
 
 def _abscissa(a, b, c, d, delta):

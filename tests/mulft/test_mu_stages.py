@@ -7,7 +7,7 @@ from mulft import BlockStructure, ComplexFull, ComplexScalar, RealScalar
 from mulft.bounds.certificates import certified_upper, verify_lower
 from mulft.bounds.descent import dg_descent
 from mulft.bounds.lower_gain import gain_lower_bound
-from mulft.bounds.lmi_ipm import _units
+from mulft.bounds.lmi_units import lmi_units
 from mulft.mu import mu
 from mulft.bounds.scalings import scaling_basis
 
@@ -25,7 +25,7 @@ def test_structured_hessian_matches_brute_force_traces():
     nw, nz = s.shape
     M = 0.3 * _cplx(rng, nz, nw)
     lam = 0.7
-    tr = _units(s)
+    tr = lmi_units(s)
     CD = M.conj().T[None] @ basis.Ec @ M[None] - lam * basis.Er
     GM = basis.EG @ M[None]
     CD = np.concatenate([CD, 1j * (GM - np.swapaxes(GM.conj(), 1, 2))], axis=0)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from mulft.blocks import BlockStructure, RealScalar
-from mulft.real.crossing import closed_loop_a
+from mulft.plant import closed_loop_a
 from mulft.real.ray_search import real_ray_search
 
 

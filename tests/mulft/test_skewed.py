@@ -6,8 +6,11 @@ import numpy as np
 import pytest
 
 from mulft.blocks import BlockStructure, RealScalar
-from mulft.real.crossing import closed_loop_a, real_crossings
-from mulft.real.skewed import DGFeasibility, certified_skewed_margin, recenter_plant
+from mulft.plant import closed_loop_a
+from mulft.real.crossing import real_crossings
+from mulft.real.dg_feasibility import DGFeasibility
+from mulft.real.recenter import recenter_plant
+from mulft.real.skewed import certified_skewed_margin
 
 
 def _c3():

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from mulft.blocks import BlockStructure, ComplexScalar, RealScalar
-from mulft.real.crossing import closed_loop_a
+from mulft.plant import closed_loop_a
 from mulft.real.dg_feasibility import DGFeasibility
 from mulft.real.skewed import certified_skewed_margin, scaled_names
 

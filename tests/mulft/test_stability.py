@@ -8,7 +8,7 @@ import pytest
 
 from mulft import Parameter, UncertainStateSpace
 from mulft.blocks import BlockStructure, ComplexFull, RealScalar
-from mulft.real.crossing import closed_loop_a
+from mulft.plant import closed_loop_a
 from mulft.stability import robust_stability, worst_case_margin
 
 
@@ -261,12 +261,12 @@ def _tiny_plant():
 
 def test_fallback_flagged_when_skewed_certificate_fails(monkeypatch):
     # wiring only (fast): a failing skewed certificate routes to the bisection, flagged
-    import mulft.stability as stab
+    import mulft.worst_case as wcm
     from mulft.real.skewed import SkewedCertificate
 
     failed = SkewedCertificate(0.0, (0.0, 0.0), False, 1.0, message="budget exhausted")
-    monkeypatch.setattr(stab, "_skewed_lower", lambda *a, **k: failed)
-    monkeypatch.setattr(stab, "bisection_lower", lambda *a, **k: (0.5, ""))
+    monkeypatch.setattr(wcm, "skewed_lower", lambda *a, **k: failed)
+    monkeypatch.setattr(wcm, "bisection_lower", lambda *a, **k: (0.5, ""))
     wc = worst_case_margin(_tiny_plant(), ["d1"])
     assert "fallback-bisection" in wc.method and "budget exhausted" in wc.message
     assert wc.lower == 0.5 and wc.upper == pytest.approx(1.0, rel=1e-9) and wc.verified
@@ -276,8 +276,10 @@ def test_fallback_flagged_when_skewed_certificate_fails(monkeypatch):
 def test_fallback_when_skewed_certificate_fails(monkeypatch):
     # the old mu-sweep paths still give valid bounds (slow: mu sweeps, ~10-30 s)
     import mulft.stability as stab
+    import mulft.worst_case as wcm
 
-    monkeypatch.setattr(stab, "_skewed_lower", lambda *a, **k: None)
+    monkeypatch.setattr(stab, "skewed_lower", lambda *a, **k: None)
+    monkeypatch.setattr(wcm, "skewed_lower", lambda *a, **k: None)
     w = np.array([0.0, 1.0])
     sm = robust_stability(_tiny_plant(), omega=w)
     assert "fallback" in sm.method and "mu sweep" in sm.message

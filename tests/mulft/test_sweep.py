@@ -8,7 +8,8 @@ import pytest
 
 from mulft import UncertainStateSpace
 from mulft.blocks import BlockStructure, ComplexFull
-from mulft.sweep import default_frequency_grid, mu_sweep, plant_freqresp
+from mulft.plant import default_frequency_grid, plant_freqresp
+from mulft.sweep import mu_sweep
 
 
 def _resonance(zeta=0.05):
