@@ -47,10 +47,9 @@ import numpy as np
 from scipy.optimize import minimize_scalar
 
 from mulft.blocks import BlockStructure, ComplexFull
-from mulft.real.crossing import close_blocks
+from mulft.plant import close_blocks, default_frequency_grid, plant_freqresp
 from mulft.real.intervals import certify_axis
 from mulft.mu import mu
-from mulft.sweep import default_frequency_grid, plant_freqresp
 
 __all__ = ["WorstCaseGain", "worst_case_gain", "channel_plant"]
 

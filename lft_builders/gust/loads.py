@@ -200,7 +200,7 @@ def continuous_turbulence(gss: GustStateSpace, *, sigma_mps: float, scale_m: flo
     -------
     ContinuousTurbulence
     """
-    from mulft.sweep import default_frequency_grid
+    from mulft.plant import default_frequency_grid
 
     ev = gss.poles()
     wmax = 20 * np.abs(ev).max() if omega_max_rad_s is None else float(omega_max_rad_s)

@@ -59,7 +59,7 @@ def _params(obj):
         return []
     out = []
     for p in sig.parameters.values():
-        if p.name in ("self", "cls"):
+        if p.name in ("self", "cls") or p.name.startswith("_"):
             continue
         out.append({p.VAR_POSITIONAL: "*" + p.name, p.VAR_KEYWORD: "**" + p.name}.get(p.kind, p.name))
     return out
