@@ -37,14 +37,13 @@ def build(fuel_lb: float, damping_lower: float):
     from lft_builders.robust.lfts import damping_parameter, mach_lft
     from lft_builders.robust.margin import robust_flutter_margin
     from lft_builders.modal import ModalModel
-    from lft_builders.study.runner import StudyContext
+    from lft_builders.study.context import StudyContext, structural_parameters
     from lft_builders.study.spec import load_study
-    from lft_builders.study.parts import _structural
 
     spec = load_study("examples/heavy_store.toml")
     ctx = StudyContext(spec)
     case = ctx.case(fuel_lb)
-    structural, _ = _structural(ctx, case, fuel_lb)
+    structural, _ = structural_parameters(ctx.spec.robust, case, fuel_lb)
     if damping_lower != spec.robust.damping[0]:
         # g in [damping_lower, upper]: the model's own g = 0 becomes g = damping_lower (added to C)
         # and the parameter spans the rest, [0, upper - damping_lower] on top of it
@@ -91,7 +90,7 @@ def main(argv=None):
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
 
-    from lft_builders.study.runner import blas_thread_limit
+    from lft_builders.study.blas import blas_thread_limit
     from mulft.real.skewed import certified_skewed_margin
 
     with blas_thread_limit(1):

@@ -27,6 +27,7 @@ import numpy as np
 
 __all__ = [
     "AtmosphereState",
+    "FlightCondition",
     "isa",
     "density_kgm3",
     "speed_of_sound_mps",
@@ -191,6 +192,134 @@ def isa(altitude_m, *, geopotential: bool = False) -> AtmosphereState:
     if scalar:
         return AtmosphereState(float(z), float(H1[0]), float(T[0]), float(P[0]), float(rho[0]), float(a[0]))
     return AtmosphereState(z, H1, T, P, rho, a)
+
+
+@dataclass(frozen=True)
+class FlightCondition:
+    """One flight condition: ISA altitude, airspeed and the quantities derived from them (SI).
+
+    Build it with :meth:`from_mach`, :meth:`from_speed` (true airspeed) or :meth:`from_eas`; the
+    density and speed of sound are the ISA 1976 values (:func:`isa`) unless given directly to
+    :meth:`from_density`.
+
+    Parameters
+    ----------
+    altitude_m : float or None
+        Geometric altitude [m] (None when the density was given directly).
+    density_kgm3 : float
+        Air density [kg/m^3].
+    speed_of_sound_mps : float or None
+        Speed of sound [m/s] (None when unknown).
+    speed_mps : float
+        True airspeed [m/s].
+
+    Examples
+    --------
+    >>> fc = FlightCondition.from_mach(0.0, 0.5)
+    >>> round(fc.speed_mps, 3), round(fc.q_pa, 1)
+    (170.147, 17731.9)
+    >>> FlightCondition.from_eas(0.0, 100.0).speed_mps == 100.0
+    True
+    """
+
+    altitude_m: float | None
+    density_kgm3: float
+    speed_of_sound_mps: float | None
+    speed_mps: float
+
+    @classmethod
+    def from_speed(cls, altitude_m, speed_mps):
+        """Condition at ISA altitude ``altitude_m`` [m] and true airspeed ``speed_mps`` [m/s].
+
+        Parameters
+        ----------
+        altitude_m : float
+            Geometric altitude [m].
+        speed_mps : float
+            True airspeed [m/s], >= 0.
+        """
+        s = isa(float(altitude_m))
+        return cls(float(altitude_m), s.density_kgm3, s.speed_of_sound_mps, float(_arr("speed_mps", speed_mps)))
+
+    @classmethod
+    def from_mach(cls, altitude_m, mach):
+        """Condition at ISA altitude ``altitude_m`` [m] and Mach number ``mach``.
+
+        Parameters
+        ----------
+        altitude_m : float
+            Geometric altitude [m].
+        mach : float
+            Mach number, >= 0.
+        """
+        s = isa(float(altitude_m))
+        return cls(float(altitude_m), s.density_kgm3, s.speed_of_sound_mps,
+                   float(_arr("mach", mach)) * s.speed_of_sound_mps)
+
+    @classmethod
+    def from_eas(cls, altitude_m, eas_mps):
+        """Condition at ISA altitude ``altitude_m`` [m] and equivalent airspeed ``eas_mps`` [m/s].
+
+        Parameters
+        ----------
+        altitude_m : float
+            Geometric altitude [m].
+        eas_mps : float
+            Equivalent airspeed [m/s], >= 0.
+        """
+        s = isa(float(altitude_m))
+        v = float(_arr("eas_mps", eas_mps)) * float(np.sqrt(RHO0_KGM3 / s.density_kgm3))
+        return cls(float(altitude_m), s.density_kgm3, s.speed_of_sound_mps, v)
+
+    @classmethod
+    def from_density(cls, density_kgm3, speed_mps, speed_of_sound_mps=None):
+        """Condition from a density [kg/m^3] and true airspeed [m/s] directly (no altitude).
+
+        Parameters
+        ----------
+        density_kgm3 : float
+            Air density [kg/m^3], > 0.
+        speed_mps : float
+            True airspeed [m/s], >= 0.
+        speed_of_sound_mps : float, optional
+            Speed of sound [m/s]; gives :attr:`mach` when set.
+        """
+        rho = float(_arr("density_kgm3", density_kgm3))
+        if rho <= 0:
+            raise ValueError(f"density_kgm3 must be > 0, got {density_kgm3!r}")
+        a = None if speed_of_sound_mps is None else float(speed_of_sound_mps)
+        return cls(None, rho, a, float(_arr("speed_mps", speed_mps)))
+
+    @property
+    def rho_kgm3(self) -> float:
+        """Air density [kg/m^3] (alias of :attr:`density_kgm3`)."""
+        return self.density_kgm3
+
+    @property
+    def mach(self) -> float | None:
+        """Mach number (None without a speed of sound)."""
+        return None if not self.speed_of_sound_mps else self.speed_mps / self.speed_of_sound_mps
+
+    @property
+    def q_pa(self) -> float:
+        """Dynamic pressure ``rho V^2 / 2`` [Pa]."""
+        return 0.5 * self.density_kgm3 * self.speed_mps**2
+
+    @property
+    def eas_mps(self) -> float:
+        """Equivalent airspeed ``V sqrt(rho / rho0)`` [m/s]."""
+        return self.speed_mps * float(np.sqrt(self.density_kgm3 / RHO0_KGM3))
+
+    @property
+    def keas(self) -> float:
+        """Equivalent airspeed [knots]."""
+        return self.eas_mps / KNOT_MPS
+
+    def to_dict(self) -> dict:
+        """JSON-safe dict of the condition and its derived quantities."""
+        return {"altitude_m": self.altitude_m, "density_kgm3": self.density_kgm3,
+                "speed_of_sound_mps": self.speed_of_sound_mps, "speed_mps": self.speed_mps,
+                "mach": self.mach, "q_pa": self.q_pa, "eas_mps": self.eas_mps, "keas": self.keas}
 
 
 def density_kgm3(altitude_m, *, geopotential: bool = False):

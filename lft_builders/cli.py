@@ -77,13 +77,19 @@ def _cmd_cases(args) -> int:
     return 0
 
 
+def _fuel_cases() -> str:
+    from lft_builders.cases.registry import fuel_case_names
+
+    return " / ".join(fuel_case_names())
+
+
 def _load(args):
-    from lft_builders.cases.registry import load_case
+    from lft_builders.cases.registry import case_entry, load_case
 
     opts = {}
     if getattr(args, "fuel", None) is not None:
-        if args.case.replace("_", "-") != "heavy-store":
-            raise ValueError(f"--fuel applies to the heavy-store case only, not {args.case!r}")
+        if not case_entry(args.case).has_fuel:
+            raise ValueError(f"--fuel applies to the {_fuel_cases()} case only, not {args.case!r}")
         opts["fuel_lb_per_tank"] = args.fuel
     return load_case(args.case, **opts)
 
@@ -231,29 +237,27 @@ def _cmd_margin(args) -> int:
     from lft_builders.robust.lfts import dynamic_pressure_lft
     from lft_builders.robust.nominal import nominal_margin
     from lft_builders.robust.margin import robust_flutter_margin
-    from lft_builders.study.runner import StudyContext, _structural
+    from lft_builders.study.context import StudyContext, structural_parameters
     from lft_builders.study.spec import RobustSpec, StudySpec
 
     case = _load(args)
     unc = parse_uncertain(args.uncertain)
-    heavy = case.name == "heavy-store"
-    if "fuel" in unc and not heavy:
-        raise ValueError("--uncertain fuel=... applies to the heavy-store case only (use mass=<percent>)")
-    if "mass" in unc and heavy:
-        raise ValueError("--uncertain mass=... : the heavy-store case takes fuel=<lb> instead")
+    if "fuel" in unc and not case.has_fuel:
+        raise ValueError(f"--uncertain fuel=... applies to the {_fuel_cases()} case only (use mass=<percent>)")
+    if "mass" in unc and case.has_fuel:
+        raise ValueError(f"--uncertain mass=... : the {case.name} case takes fuel=<lb> instead")
     rho, alt = _condition(args, case)
     spec = StudySpec(case=case.name, altitude_m=0.0 if alt is None else alt)
     spec.robust = RobustSpec(
-        fuel_lb=[case.options.get("fuel_lb_per_tank")] if heavy else [],
+        fuel_lb=[case.fuel_lb] if case.has_fuel else [],
         fuel_uncertainty_lb=unc.get("fuel", 0.0),
         mass_percent=unc.get("mass", 0.0),
         damping=unc.get("damping"),
         stiffness_percent=unc.get("stiffness", 0.0),
     )
     ctx = StudyContext(spec)
-    ctx._cases[case.options.get("fuel_lb_per_tank")] = case
-    fuel = case.options.get("fuel_lb_per_tank")
-    structural, notes = _structural(ctx, case, fuel) if unc else ([], [])
+    ctx.add_case(case)
+    structural, notes = structural_parameters(spec.robust, case, case.fuel_lb) if unc else ([], [])
     mach = _check_mach(case, args.mach)
     if args.param == "mach":
         if not case.has_mach:

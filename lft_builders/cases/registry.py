@@ -38,7 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["CaseModel", "embedded_cases", "load_case", "case_names", "bah_data_dir"]
+__all__ = ["CaseModel", "CaseEntry", "case_entry", "embedded_cases", "load_case", "case_names", "fuel_case_names", "bah_data_dir"]
 
 
 @dataclass
@@ -97,9 +97,68 @@ class CaseModel:
 
     @property
     def has_mach(self) -> bool:
+        """Whether the table has a Mach axis (two or more Mach numbers) for Mach LFTs."""
         return self.machs is not None and self.table.mach.size >= 2
 
+    @property
+    def entry(self) -> "CaseEntry":
+        """The registry entry of this case (its options and fuel capacity)."""
+        return case_entry(self.name)
+
+    @property
+    def has_fuel(self) -> bool:
+        """Whether the case has a fuel state (stores with tanks)."""
+        return self.entry.has_fuel
+
+    @property
+    def fuel_lb(self) -> float | None:
+        """Fuel per tank of this state [lb] (None: the case has no fuel state)."""
+        return self.options.get("fuel_lb_per_tank") if self.has_fuel else None
+
+    @property
+    def state_label(self) -> str:
+        """``"nominal"`` or ``"<fuel> lb/tank"``: the state's name in study tables."""
+        return "nominal" if self.fuel_lb is None else f"{self.fuel_lb:g} lb/tank"
+
+    def with_fuel(self, fuel_lb_per_tank, **options) -> "CaseModel":
+        """The same case at another fuel state (a new model; the other build options kept).
+
+        Parameters
+        ----------
+        fuel_lb_per_tank : float or None
+            Fuel per tank [lb]; None gives the case's nominal state.
+        **options
+            Build options overriding this case's (e.g. ``aero``).
+
+        Raises
+        ------
+        ValueError
+            The case has no fuel state.
+        """
+        if not self.has_fuel:
+            raise ValueError(f"case {self.name!r} has no fuel state")
+        opts = {**self.options, **options, "fuel_lb_per_tank": fuel_lb_per_tank}
+        return load_case(self.name, **opts)
+
+    def fuel_mass_sensitivity(self, segment: str | None = None) -> np.ndarray:
+        """Modal mass change per lb of fuel per tank on a drain segment (this state's by default).
+
+        Parameters
+        ----------
+        segment : str, optional
+            Drain segment name (the model's fuel segments); default the current one.
+        """
+        if not self.has_fuel:
+            raise ValueError(f"case {self.name!r} has no fuel state")
+        return self.model.fuel_mass_sensitivity(segment)
+
+    @property
+    def fuel_segment(self) -> str | None:
+        """Drain segment the current fuel state lies on (None: no fuel state)."""
+        return self.model.fuel.segment if self.has_fuel else None
+
     def to_dict(self) -> dict:
+        """JSON-safe summary of the case (no matrices)."""
         return {
             "name": self.name,
             "title": self.title,
@@ -251,7 +310,8 @@ def _bah(**opts) -> CaseModel:
 
 
 def _heavy_store(fuel_lb_per_tank=None, aero: str = "auto", **opts) -> CaseModel:
-    from lft_builders.cases.heavy_store.model import NOMINAL_FUEL_LB, heavy_store_wing
+    from lft_builders.cases.heavy_store.fuel import NOMINAL_FUEL_LB
+    from lft_builders.cases.heavy_store.model import heavy_store_wing
     from lft_builders.cases.heavy_store.aero import heavy_store_gaf
 
     _no_options("heavy-store", opts)
@@ -301,27 +361,105 @@ def _no_options(name, opts):
         raise KeyError(f"case {name!r} takes no option(s) {sorted(opts)}")
 
 
-_CASES = {
-    "typical-section": (
-        _typical_section,
-        "Hodges-Pierce typical section, Jones C(k), sea level (textbook U_f = 108.5 m/s)",
-        (),
-    ),
-    "goland": (_goland, "Goland wing, 4 modes, strip theory, sea level (137 m/s, 70.7 rad/s)", ()),
-    "bah": (_bah, "BAH wing, NASTRAN OP4 at Mach 0.2 (NASTRAN PK: 394 m/s, 3.18 Hz)", ()),
-    "heavy-store": (
-        _heavy_store,
-        "open surrogate of seed 000's F-16 heavy-store wing, DLM Mach 0.4-0.9",
-        ("fuel_lb_per_tank", "aero"),
-    ),
-    "launcher": (_launcher, "open launcher surrogate, piston theory, Mach 2.15 (gust studies)", ()),
-}
-_ALIASES = {
-    "typical_section": "typical-section",
-    "ts": "typical-section",
-    "heavy_store": "heavy-store",
-    "goland_wing": "goland",
-}
+@dataclass(frozen=True)
+class CaseEntry:
+    """One registry entry: how to build a case and what it offers, without building it.
+
+    Parameters
+    ----------
+    name : str
+        Canonical name (``load_case(name)``).
+    build : callable
+        ``build(**options) -> CaseModel``.
+    description : str
+        One-line description.
+    options : tuple of str
+        Build options the case accepts.
+    aliases : tuple of str
+        Other accepted spellings of the name.
+    fuel : object, optional
+        The case's fuel model (module or object with ``FULL_FUEL_LB``, ``NOMINAL_FUEL_LB``,
+        ``segment_bounds(segment)``, ``segment_basis(fuel_lb)``) when the case has stores with tanks.
+    aero_choices : tuple of str
+        Values of the ``aero`` build option (empty: no choice).
+    """
+
+    name: str
+    build: object
+    description: str
+    options: tuple = ()
+    aliases: tuple = ()
+    fuel: object = None
+    aero_choices: tuple = ()
+
+    @property
+    def has_fuel(self) -> bool:
+        """Whether the case has a fuel state."""
+        return self.fuel is not None
+
+    @property
+    def fuel_capacity_lb(self) -> float | None:
+        """Fuel in one full tank [lb] (None: no fuel state)."""
+        return None if self.fuel is None else float(self.fuel.FULL_FUEL_LB)
+
+    @property
+    def nominal_fuel_lb(self) -> float | None:
+        """The case's nominal fuel per tank [lb] (None: no fuel state)."""
+        return None if self.fuel is None else float(self.fuel.NOMINAL_FUEL_LB)
+
+
+def _heavy_store_fuel():
+    from lft_builders.cases.heavy_store import fuel
+
+    return fuel
+
+
+class _LazyFuel:
+    """Loads a case's fuel module on first use (the registry builds no model at import)."""
+
+    def __init__(self, loader):
+        self._loader = loader
+
+    def __getattr__(self, name):
+        return getattr(self._loader(), name)
+
+
+_ENTRIES = (
+    CaseEntry("typical-section", _typical_section,
+              "Hodges-Pierce typical section, Jones C(k), sea level (textbook U_f = 108.5 m/s)",
+              aliases=("typical_section", "ts")),
+    CaseEntry("goland", _goland, "Goland wing, 4 modes, strip theory, sea level (137 m/s, 70.7 rad/s)",
+              aliases=("goland_wing",)),
+    CaseEntry("bah", _bah, "BAH wing, NASTRAN OP4 at Mach 0.2 (NASTRAN PK: 394 m/s, 3.18 Hz)"),
+    CaseEntry("heavy-store", _heavy_store,
+              "open surrogate of seed 000's F-16 heavy-store wing, DLM Mach 0.4-0.9",
+              ("fuel_lb_per_tank", "aero"), ("heavy_store",), _LazyFuel(_heavy_store_fuel),
+              ("auto", "dlm", "strip")),
+    CaseEntry("launcher", _launcher, "open launcher surrogate, piston theory, Mach 2.15 (gust studies)"),
+)
+_CASES = {e.name: e for e in _ENTRIES}
+_ALIASES = {a: e.name for e in _ENTRIES for a in e.aliases}
+
+
+def case_entry(name: str) -> CaseEntry:
+    """The registry entry of a case by name or alias (no model is built).
+
+    Parameters
+    ----------
+    name : str
+        Case name or alias (case-insensitive).
+
+    Raises
+    ------
+    KeyError
+        Unknown case.
+    """
+    if not isinstance(name, str):
+        raise TypeError(f"case name must be a string, got {type(name).__name__}")
+    key = _ALIASES.get(name.strip().lower(), name.strip().lower())
+    if key not in _CASES:
+        raise KeyError(f"unknown case {name!r}; embedded cases are {case_names()}")
+    return _CASES[key]
 
 
 def case_names() -> list[str]:
@@ -329,13 +467,25 @@ def case_names() -> list[str]:
     return list(_CASES)
 
 
+def fuel_case_names() -> list[str]:
+    """Names of the embedded cases that have a fuel state (stores with tanks)."""
+    return [e.name for e in _ENTRIES if e.has_fuel]
+
+
 def embedded_cases() -> list[dict]:
     """The embedded cases: name, one-line description and options (no model is built)."""
-    return [{"name": n, "description": d, "options": list(o)} for n, (_, d, o) in _CASES.items()]
+    return [{"name": e.name, "description": e.description, "options": list(e.options)} for e in _ENTRIES]
 
 
 def load_case(name: str, **options) -> CaseModel:
     """Build an embedded case by name (see the module docstring).
+
+    Parameters
+    ----------
+    name : str
+        Case name or alias (case-insensitive), e.g. ``"heavy-store"``.
+    **options
+        Build options of the case (:attr:`CaseEntry.options`), e.g. ``fuel_lb_per_tank``.
 
     Raises
     ------
@@ -344,9 +494,4 @@ def load_case(name: str, **options) -> CaseModel:
     FileNotFoundError
         The BAH data files are missing.
     """
-    if not isinstance(name, str):
-        raise TypeError(f"case name must be a string, got {type(name).__name__}")
-    key = _ALIASES.get(name.strip().lower(), name.strip().lower())
-    if key not in _CASES:
-        raise KeyError(f"unknown case {name!r}; embedded cases are {case_names()}")
-    return _CASES[key][0](**options)
+    return case_entry(name).build(**options)

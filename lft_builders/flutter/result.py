@@ -13,9 +13,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from lft_builders.atmosphere import RHO0_KGM3
+
 __all__ = ["FlutterPoint", "FlutterResult", "damping_from_root"]
 
-RHO0 = 1.225  # ISA sea-level density for EAS [kg/m^3]
 
 
 def damping_from_root(p, speed_mps, b_ref, omega_tol):
@@ -166,7 +167,7 @@ class FlutterResult:
             if x == "sweep":
                 xv = np.broadcast_to(self.sweep, self.speed_mps.shape[1:])
             elif x == "eas":
-                xv = self.speed_mps[m] * np.sqrt(self.rho_kgm3 / RHO0)
+                xv = self.speed_mps[m] * np.sqrt(self.rho_kgm3 / RHO0_KGM3)
             else:
                 xv = self.speed_mps[m]
             style = ":" if self.aero_free[m] else "-"
@@ -223,7 +224,7 @@ def find_crossings(res: FlutterResult, *, g_noise: float = 1e-9, freq_tol_hz: fl
             d = {key: float(val) for key, val in d.items()}
             kind = "divergence" if d["frequency_hz"] <= freq_tol_hz else "flutter"
             V, rho = d["speed_mps"], d["rho_kgm3"]
-            pt = FlutterPoint(kind, m, res.mode_names[m], V, V * math.sqrt(rho / RHO0), d["mach"],
+            pt = FlutterPoint(kind, m, res.mode_names[m], V, V * math.sqrt(rho / RHO0_KGM3), d["mach"],
                               0.5 * rho * V * V, rho, d["frequency_hz"], d["k"], d["sweep"], refined,
                               res.method)
             (fl if kind == "flutter" else dv).append(pt)

@@ -4,8 +4,7 @@
   in Heavy Store Configuration") built directly (no LFT).
 * the generalised plant of ``A(delta) = E(delta)^-1 F(delta)`` and its reduction live in
   :mod:`mulft.descriptor` (generic);
-* small polynomial helpers and an ISA troposphere (fallback when ``lft_builders.atmosphere`` has no
-  ``isa``).
+* small polynomial helpers (the atmosphere is :mod:`lft_builders.atmosphere`).
 
 State ordering everywhere: ``x = [eta, eta_dot, x_1, ..., x_N]`` with the lag states
 ``x_j = s / (s + beta_j V / b) eta`` (n each), i.e. ``x_j' = eta' - beta_j (V/b) x_j``.
@@ -78,34 +77,3 @@ def poly_eval(coefs, x):
     for c in coefs[::-1]:
         out = out * x + c
     return out
-
-
-# --------------------------------------------------------------------------------------------
-# atmosphere (fallback)
-# --------------------------------------------------------------------------------------------
-
-RHO0 = 1.225
-KNOT = 0.514444
-
-
-def isa(altitude_m):
-    """(density kg/m^3, speed of sound m/s) of the ISA troposphere (h <= 11 km)."""
-    try:
-        from lft_builders import atmosphere as _atm
-
-        f = getattr(_atm, "isa", None)
-        if f is not None:
-            r = f(altitude_m)
-            rho = getattr(r, "density_kgm3", None) or getattr(r, "rho_kgm3", None)
-            a = getattr(r, "speed_of_sound_mps", None) or getattr(r, "sound_speed_mps", None)
-            if rho is not None and a is not None:
-                return float(rho), float(a)
-    except Exception:  # pragma: no cover - fall back to the formula below
-        pass
-    h = float(altitude_m)
-    if not np.isfinite(h) or h < -1000 or h > 11000:
-        raise ValueError(f"altitude_m must be in the ISA troposphere [-1000, 11000] m, got {altitude_m!r}")
-    T = 288.15 - 0.0065 * h
-    p = 101325.0 * (T / 288.15) ** 5.255877
-    rho = p / (287.05287 * T)
-    return float(rho), float(np.sqrt(1.4 * 287.05287 * T))

@@ -49,6 +49,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from lft_builders.atmosphere import KNOT_MPS, RHO0_KGM3, isa
 from lft_builders.robust import lft_core as core
 from mulft.descriptor import descriptor_closed_a, descriptor_plant, reduce_blocks
 from lft_builders.robust.mach_fit import (  # noqa: F401 - re-exported (public API of this module)
@@ -211,7 +212,7 @@ class FlutterLFT:
             q = 0.5 * rho * V**2
             a = c.get("sound_speed_mps")
             mach = V / a if a else c.get("mach")
-        keas = np.sqrt(2 * max(q, 0.0) / core.RHO0) / core.KNOT
+        keas = np.sqrt(2 * max(q, 0.0) / RHO0_KGM3) / KNOT_MPS
         return {"q_pa": float(q), "mach": None if mach is None else float(mach), "tas_mps": float(V),
                 "keas": float(keas), "density_kgm3": float(rho)}
 
@@ -468,7 +469,8 @@ def mach_lft(model: ModalModel, rfa, *, mach: float, mach_range, altitude_m: flo
     if altitude_m is not None:
         if density_kgm3 is not None or sound_speed_mps is not None:
             raise ValueError("give altitude_m or (density_kgm3, sound_speed_mps), not both")
-        rho, a = core.isa(altitude_m)
+        s = isa(altitude_m)
+        rho, a = float(s.density_kgm3), float(s.speed_of_sound_mps)
     else:
         if density_kgm3 is None or sound_speed_mps is None:
             raise ValueError("give altitude_m or both density_kgm3 and sound_speed_mps")

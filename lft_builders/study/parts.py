@@ -1,31 +1,30 @@
 """Robust parts of a study: Table-3 robust bounds and the flutter Mach vs fuel sweep (Fig. 9).
 
-Split out of :mod:`lft_builders.study.runner` (which re-exports every public name here and runs them
-from :func:`lft_builders.study.runner.run_study`):
+Run from :func:`lft_builders.study.runner.run_study`, after "Flutter Analysis for the F-16A/B in
+Heavy Store Configuration" (Table 3 and Fig. 9):
 
-* :func:`robust_bounds` -- seed 000 Table 3: per state the lowest and highest match-point flutter
+* :func:`robust_bounds` -- Table 3: per state the lowest and highest match-point flutter
   Mach over the box of fuel (or generalised mass), structural damping and stiffness
   (:class:`RobustRow`), each worst case confirmed by the p-method.
-* :func:`fuel_sweep` -- seed 000 Fig. 9: flutter Mach versus fuel by the exact crossing of a
+* :func:`fuel_sweep` -- Fig. 9: flutter Mach versus fuel by the exact crossing of a
   fuel-mass LFT per drain segment, the p-method and p-k (:class:`FuelSweepResult`).
 
-Both take a :class:`lft_builders.study.runner.StudyContext`. This module never imports
-:mod:`lft_builders.study.runner` at run time (no import cycle); the small JSON/progress helpers shared by
-both modules live here.
+Both take a :class:`lft_builders.study.context.StudyContext` and an optional altitude.
 """
 
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
-
 import numpy as np
 
-from lft_builders.study.spec import FULL_FUEL_LB
+from lft_builders.study.context import StudyContext, perturbed_modal, progress_iter, structural_parameters
+from mulft.serialize import json_float
 
-if TYPE_CHECKING:  # annotations only
-    from lft_builders.study.runner import StudyContext
+
+def _f(x):
+    """JSON-safe float, None for NaN and infinities."""
+    return json_float(x, inf_as=None)
 
 __all__ = [
     "RobustRow",
@@ -33,71 +32,6 @@ __all__ = [
     "robust_bounds",
     "fuel_sweep",
 ]
-
-
-def _f(x):
-    """JSON-safe float (None for NaN/inf)."""
-    if x is None:
-        return None
-    x = float(x)
-    return x if np.isfinite(x) else None
-
-
-def _progress(it, total, desc, enabled):
-    if not enabled:
-        return it
-    try:
-        from tqdm.auto import tqdm
-    except ImportError:  # pragma: no cover - tqdm is optional
-        return it
-    return tqdm(it, total=total, desc=desc, leave=False)
-
-
-# ------------------------------------------------------------------------------ robust (Table 3)
-
-
-def _structural(ctx, case, fuel_lb):
-    """Structural parameters of one robust row (fuel/mass, damping, stiffness)."""
-    from lft_builders.robust.lfts import damping_parameter, mass_parameter, stiffness_parameter
-
-    r = ctx.spec.robust
-    out, notes = [], []
-    if fuel_lb is not None and r.fuel_uncertainty_lb > 0:
-        lo, hi = fuel_lb - r.fuel_uncertainty_lb, fuel_lb + r.fuel_uncertainty_lb
-        seg = case.model.fuel.segment
-        bounds = {"middle": (1300.0, FULL_FUEL_LB), "aft": (650.0, 1300.0), "forward": (0.0, 650.0)}
-        s_lo, s_hi = bounds.get(seg, (0.0, 650.0))
-        if lo < s_lo - 1e-9 or hi > s_hi + 1e-9:
-            notes.append(
-                f"fuel range [{lo:g}, {hi:g}] lb crosses a drain-segment boundary of the "
-                f"{seg} segment [{s_lo:g}, {s_hi:g}]: the LFT uses that segment's slope"
-            )
-        out.append(mass_parameter("fuel", case.model.fuel_mass_sensitivity(), lo, hi, fuel_lb, unit="lb"))
-    if r.mass_percent > 0:
-        out.append(
-            mass_parameter("mass", case.modal.M / 100.0, -r.mass_percent, r.mass_percent, 0.0, unit="%")
-        )
-    if r.damping is not None:
-        out.append(
-            damping_parameter(
-                case.modal,
-                lower=r.damping[0],
-                upper=r.damping[1],
-                nominal=max(r.damping[0], min(0.0, r.damping[1])),
-            )
-        )
-    if r.stiffness_percent > 0:
-        out.append(stiffness_parameter(case.modal, percent=r.stiffness_percent))
-    return out, notes
-
-
-def _perturbed_modal(case, structural, values):
-    from lft_builders.modal import ModalModel
-
-    M, C, K = case.modal.M, case.modal.C, case.modal.K
-    for sp in structural:
-        M, C, K = sp.apply(M, C, K, values.get(sp.name, sp.nominal))
-    return ModalModel(0.5 * (M + M.T), 0.5 * (K + K.T), 0.5 * (C + C.T), names=list(case.modal.names))
 
 
 @dataclass
@@ -134,6 +68,7 @@ class RobustRow:
     notes: list = field(default_factory=list)
     time_s: float = 0.0
     mach_range: tuple | None = None
+    fuel_capacity_lb: float | None = None
 
     def table3_columns(self) -> list[dict]:
         """The two Table-3 columns (lowest, highest) of this state."""
@@ -158,7 +93,7 @@ class RobustRow:
             }
             if "fuel" in wc:
                 col["worst_fuel_lb_per_tank"] = float(wc["fuel"])
-                col["mass_perturbation_from_fff_lb"] = float(FULL_FUEL_LB - wc["fuel"])
+                col["mass_perturbation_from_fff_lb"] = float(self.fuel_capacity_lb - wc["fuel"])
             if "mass" in wc:
                 col["mass_perturbation_percent"] = float(wc["mass"])
             if "damping" in wc:
@@ -185,30 +120,66 @@ class RobustRow:
         }
 
 
-def _p_method_mach(ctx, case, structural, values):
+def p_method_mach(ctx, case, structural, values, altitude_m=None):
+    """Match-point flutter Mach by the p-method (Mach sweep) with perturbed structural values.
+
+    Parameters
+    ----------
+    ctx : StudyContext
+        The study context (Mach range and sweep).
+    case : CaseModel
+        The case state.
+    structural : sequence of StructuralParameter
+        The structural parameters.
+    values : dict
+        Name -> physical value of the parameters (others nominal).
+    altitude_m : float, optional
+        Geometric altitude [m] (default: the study's).
+
+    Returns
+    -------
+    float or None
+        Flutter Mach (the bottom of the range if unstable there; None: stable over the range).
+    """
     from lft_builders.flutter.solvers import p_method
 
-    mm = _perturbed_modal(case, structural, values)
-    res = p_method(mm, case.rfa(), machs=ctx.machs(case), altitude_m=ctx.spec.altitude_m)
+    alt = ctx.altitude(altitude_m)
+    mm = perturbed_modal(case, structural, values)
+    res = p_method(mm, case.rfa(), machs=ctx.machs(case), altitude_m=alt)
     fp = res.flutter
     if fp is None and res.unstable_at_start:
         return float(ctx.mach_range(case)[0])
-    return None if fp is None else fp.speed_mps / ctx.a
+    return None if fp is None else fp.speed_mps / ctx.condition(alt).speed_of_sound_mps
 
 
-def robust_bounds(ctx: StudyContext, *, progress: bool = False) -> list[RobustRow]:
-    """Table-3 rows: per state, lowest and highest robust match-point flutter Mach."""
+def robust_bounds(ctx: StudyContext, *, altitude_m=None, progress: bool = False) -> list[RobustRow]:
+    """Table-3 rows: per state, lowest and highest robust match-point flutter Mach.
+
+    Parameters
+    ----------
+    ctx : StudyContext
+        The study context (case states, robust settings).
+    altitude_m : float, optional
+        Geometric altitude [m] (default: the study's).
+    progress : bool
+        tqdm progress bar over the rows.
+
+    Returns
+    -------
+    list of RobustRow
+    """
     from lft_builders.robust.nominal import nominal_margin
     from lft_builders.robust.margin import robust_flutter_range
 
+    alt = ctx.altitude(altitude_m)
     r = ctx.spec.robust
-    states = list(r.fuel_lb) if ctx.heavy else [None]
+    states = list(r.fuel_lb) if ctx.entry.has_fuel else [None]
     rows = []
-    for fuel in _progress(states, len(states), "robust rows", progress):
+    for fuel in progress_iter(states, len(states), "robust rows", progress):
         t0 = time.perf_counter()
         case = ctx.case(fuel)
-        structural, notes = _structural(ctx, case, fuel)
-        flt = ctx.mach_lft(case, structural)
+        structural, notes = structural_parameters(r, case, fuel)
+        flt = ctx.mach_lft(case, structural, altitude_m=alt)
         lo = ctx.mach_range(case)[0]
         nom = nominal_margin(flt, start=lo)
         nominal_mach = None if nom.point is None else nom.point.value
@@ -226,7 +197,7 @@ def robust_bounds(ctx: StudyContext, *, progress: bool = False) -> list[RobustRo
         )
         pm = {}
         for side, res in (("lowest", lowest), ("highest", highest)):
-            m = _p_method_mach(ctx, case, structural, res.worst_case)
+            m = p_method_mach(ctx, case, structural, res.worst_case, alt)
             ref = res.point.value if res.point is not None else None
             pm[side] = {
                 "mach": _f(m),
@@ -243,7 +214,7 @@ def robust_bounds(ctx: StudyContext, *, progress: bool = False) -> list[RobustRo
             sp.name: {"lower": sp.lower, "upper": sp.upper, "nominal": sp.nominal, "unit": sp.unit}
             for sp in structural
         }
-        state = "nominal" if fuel is None else f"{fuel:g} lb/tank"
+        state = case.state_label
         rows.append(
             RobustRow(
                 state,
@@ -258,6 +229,7 @@ def robust_bounds(ctx: StudyContext, *, progress: bool = False) -> list[RobustRo
                 notes,
                 time.perf_counter() - t0,
                 ctx.mach_range(case),
+                ctx.entry.fuel_capacity_lb,
             )
         )
     return rows
@@ -284,10 +256,13 @@ class FuelSweepResult:
     mach_range: tuple
     altitude_m: float
     time_s: float = 0.0
+    full_fuel_lb: float = 2600.0
+    named_states: dict = field(default_factory=lambda: {"FFF": 2600.0, "FEF": 1300.0, "FEE": 650.0, "EEE": 0.0})
 
     @property
     def mass_perturbation_from_fff_lb(self) -> np.ndarray:
-        return FULL_FUEL_LB - self.fuel_lb
+        """Fuel drained from the full tank [lb per tank]."""
+        return self.full_fuel_lb - self.fuel_lb
 
     def to_dict(self) -> dict:
         return {
@@ -313,9 +288,9 @@ class FuelSweepResult:
         ax.plot(x, self.lft_mach, "o-", label="Mach LFT (exact crossing, fuel block per segment)")
         ax.plot(x, self.p_method_mach, "s--", label="p-method (own modes)")
         ax.plot(x, self.pk_mach, "^:", label="p-k (own modes)")
-        for name, lb in (("FFF", 2600.0), ("FEF", 1300.0), ("FEE", 650.0), ("EEE", 0.0)):
-            ax.axvline(FULL_FUEL_LB - lb, color="0.85", lw=0.8)
-            ax.text(FULL_FUEL_LB - lb, self.mach_range[1] + 0.01, name, ha="center", fontsize="small")
+        for name, lb in self.named_states.items():
+            ax.axvline(self.full_fuel_lb - lb, color="0.85", lw=0.8)
+            ax.text(self.full_fuel_lb - lb, self.mach_range[1] + 0.01, name, ha="center", fontsize="small")
         ax.set_ylim(self.mach_range[0] - 0.02, self.mach_range[1] + 0.05)
         ax.set_xlabel("mass perturbation from FFF [lb per tank]")
         ax.set_ylabel(f"flutter Mach (altitude {self.altitude_m:g} m)")
@@ -323,46 +298,55 @@ class FuelSweepResult:
         return ax
 
 
-def _segment_basis(fuel):
-    """Full end of the drain segment a fuel mass belongs to (FFF, FEF, FEE)."""
-    if fuel > 1300.0:
-        return FULL_FUEL_LB, (1300.0, FULL_FUEL_LB)
-    if fuel > 650.0:
-        return 1300.0, (650.0, 1300.0)
-    return 650.0, (0.0, 650.0)
+def fuel_sweep(ctx: StudyContext, *, altitude_m=None, lft: bool = True, progress: bool = False) -> FuelSweepResult:
+    """Fig. 9: flutter Mach vs fuel per tank by the fuel-mass LFT, the p-method and p-k.
 
+    Parameters
+    ----------
+    ctx : StudyContext
+        The study context (its case must have a fuel state).
+    altitude_m : float, optional
+        Geometric altitude [m] (default: the study's).
+    lft : bool
+        Also the exact crossing of the fuel-mass Mach LFT (False: classical methods only).
+    progress : bool
+        tqdm progress bar over the fuel states.
 
-def fuel_sweep(ctx: StudyContext, *, lft: bool = True, progress: bool = False) -> FuelSweepResult:
-    """Fig. 9: flutter Mach vs fuel per tank by the fuel-mass LFT, the p-method and p-k."""
+    Returns
+    -------
+    FuelSweepResult
+    """
     from lft_builders.flutter.solvers import p_method, pk_method
-    from lft_builders.cases.heavy_store.fuel import fuel_state
     from lft_builders.robust.lfts import mass_parameter
     from lft_builders.robust.nominal import nominal_margin
 
+    alt = ctx.altitude(altitude_m)
+    a_mps = ctx.condition(alt).speed_of_sound_mps
+    fuel_model = ctx.entry.fuel
     t0 = time.perf_counter()
     fuels = ctx.spec.fuel_sweep_lb
     lfts = {}
     lm, pm, pkm, basis, labels = [], [], [], [], []
     top = None
-    for f in _progress(fuels, len(fuels), "fuel sweep", progress):
+    for f in progress_iter(fuels, len(fuels), "fuel sweep", progress):
         case = ctx.case(f)
         machs = ctx.machs(case)
         top = ctx.mach_range(case)
-        labels.append(fuel_state(f).label)
+        labels.append(case.model.fuel.label)
         vals = []
         for res in (
-            p_method(case.modal, case.rfa(), machs=machs, altitude_m=ctx.spec.altitude_m),
-            pk_method(case.modal, case.table, machs=machs, altitude_m=ctx.spec.altitude_m),
+            p_method(case.modal, case.rfa(), machs=machs, altitude_m=alt),
+            pk_method(case.modal, case.table, machs=machs, altitude_m=alt),
         ):
             fp = res.flutter
             vals.append(
                 top[0]
                 if (fp is None and res.unstable_at_start)
-                else (np.nan if fp is None else fp.speed_mps / ctx.a)
+                else (np.nan if fp is None else fp.speed_mps / a_mps)
             )
         pm.append(vals[0])
         pkm.append(vals[1])
-        b, (s_lo, s_hi) = _segment_basis(f)
+        b, (s_lo, s_hi) = fuel_model.segment_basis(f)
         basis.append(b)
         if not lft:
             lm.append(np.nan)
@@ -372,13 +356,13 @@ def fuel_sweep(ctx: StudyContext, *, lft: bool = True, progress: bool = False) -
             seg_nom = b
             fp_ = mass_parameter(
                 "fuel",
-                bc.model.fuel_mass_sensitivity(bc.model.fuel.segment if b < FULL_FUEL_LB else "middle"),
+                bc.fuel_mass_sensitivity(),
                 s_lo,
                 s_hi,
                 seg_nom,
                 unit="lb",
             )
-            lfts[b] = ctx.mach_lft(bc, [fp_])
+            lfts[b] = ctx.mach_lft(bc, [fp_], altitude_m=alt)
         flt = lfts[b]
         try:
             m = nominal_margin(flt, structural={"fuel": f}, start=top[0])
@@ -394,6 +378,8 @@ def fuel_sweep(ctx: StudyContext, *, lft: bool = True, progress: bool = False) -
         np.array(pm, float),
         np.array(pkm, float),
         tuple(top),
-        ctx.spec.altitude_m,
+        alt,
         time.perf_counter() - t0,
+        fuel_model.FULL_FUEL_LB,
+        dict(fuel_model.FUEL_STATES),
     )

@@ -40,176 +40,25 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from lft_builders.atmosphere import KNOT_MPS
+from lft_builders.study.blas import blas_thread_limit
+from lft_builders.study.context import StudyContext, structural_parameters
+from lft_builders.study.parts import FuelSweepResult, RobustRow, fuel_sweep, robust_bounds
 from lft_builders.study.spec import StudySpec, load_study
-from lft_builders.study.parts import (  # noqa: F401 - re-exported (public API of this module)
-    FuelSweepResult,
-    RobustRow,
-    _f,
-    _p_method_mach,
-    _perturbed_modal,
-    _progress,
-    _segment_basis,
-    _structural,
-    fuel_sweep,
-    robust_bounds,
-)
+from mulft.serialize import json_float
 
 __all__ = [
     "StudyResult",
     "NominalComparison",
-    "RobustRow",
-    "FuelSweepResult",
     "run_study",
     "nominal_comparison",
-    "robust_bounds",
-    "fuel_sweep",
-    "StudyContext",
-    "blas_thread_limit",
 ]
 
-KNOT = 0.514444
-RHO0 = 1.225
 
+def _f(x):
+    """JSON-safe float, None for NaN and infinities."""
+    return json_float(x, inf_as=None)
 
-# ------------------------------------------------------------------------------ BLAS threads
-
-_BLAS_SET = (
-    "scipy_openblas_set_num_threads64_",
-    "scipy_openblas_set_num_threads",
-    "openblas_set_num_threads64_",
-    "openblas_set_num_threads",
-)
-_BLAS_GET = tuple(n.replace("_set_", "_get_") for n in _BLAS_SET)
-
-
-def _openblas_handles():
-    """``(get, set)`` function pairs of every OpenBLAS library loaded in this process (Linux)."""
-    import ctypes
-
-    try:
-        with open("/proc/self/maps") as fh:
-            paths = sorted({ln.split()[-1] for ln in fh if "openblas" in ln.lower() and "/" in ln})
-    except OSError:  # not Linux: nothing to do
-        return []
-    out = []
-    for path in paths:
-        try:
-            lib = ctypes.CDLL(path)
-        except OSError:
-            continue
-        get = next((getattr(lib, n) for n in _BLAS_GET if hasattr(lib, n)), None)
-        put = next((getattr(lib, n) for n in _BLAS_SET if hasattr(lib, n)), None)
-        if get is not None and put is not None:
-            get.restype = ctypes.c_int
-            out.append((get, put))
-    return out
-
-
-class blas_thread_limit:
-    """Context manager: limit the threads of the loaded OpenBLAS libraries (numpy's and scipy's).
-
-    A no-op for ``n=None``, or where no OpenBLAS library is found (other BLAS, other systems).
-    The previous thread counts are restored on exit. Not thread-safe (the setting is global).
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> with blas_thread_limit(1):
-    ...     float(np.linalg.eigvals(np.diag([1.0, 2.0])).real.sum())
-    3.0
-    """
-
-    def __init__(self, n: int | None = 1):
-        self.n = n
-        self._saved = []
-
-    def __enter__(self):
-        if self.n is not None:
-            import numpy.linalg  # noqa: F401 - load the libraries before looking for them
-            import scipy.linalg  # noqa: F401
-
-            for get, put in _openblas_handles():
-                self._saved.append((put, int(get())))
-                put(int(self.n))
-        return self
-
-    def __exit__(self, *exc):
-        for put, n in reversed(self._saved):
-            put(n)
-        self._saved = []
-        return False
-
-
-# ------------------------------------------------------------------------------ states
-
-
-class StudyContext:
-    """Models, tables and RFAs of a study, built once per state (fuel per tank or ``None``)."""
-
-    def __init__(self, spec: StudySpec):
-        from lft_builders import atmosphere
-
-        self.spec = spec
-        self.rho = float(atmosphere.density_kgm3(spec.altitude_m))
-        self.a = float(atmosphere.speed_of_sound_mps(spec.altitude_m))
-        self._cases = {}
-
-    @property
-    def heavy(self) -> bool:
-        return self.spec.case == "heavy-store"
-
-    def case(self, fuel_lb=None):
-        from lft_builders.cases.registry import load_case
-
-        key = None if fuel_lb is None else float(fuel_lb)
-        if key not in self._cases:
-            opts = {"fuel_lb_per_tank": key, "aero": self.spec.aero} if self.heavy else {}
-            c = load_case(self.spec.case, **opts)
-            if self.spec.n_lags is not None:
-                c.rfa_options = {k: v for k, v in c.rfa_options.items() if k != "betas"}
-                c.rfa_options["n_lags"] = self.spec.n_lags
-            self._cases[key] = c
-        return self._cases[key]
-
-    def nominal_fuel(self):
-        if not self.heavy:
-            return None
-        if self.spec.nominal_fuel_lb is not None:
-            return self.spec.nominal_fuel_lb
-        from lft_builders.cases.heavy_store.model import NOMINAL_FUEL_LB
-
-        return NOMINAL_FUEL_LB
-
-    def mach_range(self, case):
-        if self.spec.mach_range is not None:
-            return self.spec.mach_range
-        m = case.table.mach
-        return float(m[0]), float(m[-1])
-
-    def mach_nominal(self, case):
-        if self.spec.mach_nominal is not None:
-            return self.spec.mach_nominal
-        lo, hi = self.mach_range(case)
-        return 0.5 * (lo + hi)
-
-    def mach_lft(self, case, structural=()):
-        from lft_builders.robust.lfts import mach_lft
-
-        if not case.has_mach:
-            raise ValueError(f"case {case.name!r} has no Mach axis: a match-point (Mach) study needs one")
-        return mach_lft(
-            case.modal,
-            case.rfa(),
-            mach=self.mach_nominal(case),
-            mach_range=self.mach_range(case),
-            altitude_m=self.spec.altitude_m,
-            order=self.spec.mach_order,
-            structural=structural,
-        )
-
-    def machs(self, case, n=41):
-        lo, hi = self.mach_range(case)
-        return np.linspace(lo, hi, n)
 
 
 def _fp_dict(fp):
@@ -255,12 +104,29 @@ class NominalComparison:
         }
 
 
-def nominal_comparison(ctx: StudyContext, *, lft: bool = True) -> NominalComparison:
-    """Tables 1-2 style comparison at the nominal state (see :class:`NominalComparison`)."""
+def nominal_comparison(ctx: StudyContext, *, altitude_m=None, lft: bool = True) -> NominalComparison:
+    """Tables 1-2 style comparison at the nominal state (see :class:`NominalComparison`).
+
+    Parameters
+    ----------
+    ctx : StudyContext
+        The study context.
+    altitude_m : float, optional
+        Geometric altitude [m] (default: the study's).
+    lft : bool
+        Also the LFT-based numbers (False: classical solvers only).
+
+    Returns
+    -------
+    NominalComparison
+    """
     from lft_builders.flutter.solvers import match_point, p_method, pk_method
     from lft_builders.robust.lfts import dynamic_pressure_lft
     from lft_builders.robust.nominal import nominal_margin
 
+    alt = ctx.altitude(altitude_m)
+    cond = ctx.condition(alt)
+    rho, a_mps = cond.density_kgm3, cond.speed_of_sound_mps
     t0 = time.perf_counter()
     case = ctx.case(ctx.nominal_fuel())
     rfa = case.rfa()
@@ -269,14 +135,14 @@ def nominal_comparison(ctx: StudyContext, *, lft: bool = True) -> NominalCompari
     for ms in sel:
         tab = case.table.at_mach(ms) if case.table.mach.size > 1 else case.table
         r = rfa.at_mach(ms) if rfa.coefficients.shape[0] > 1 else rfa
-        pk = pk_method(case.modal, tab, case.speeds_mps, rho_kgm3=ctx.rho, mach=ms)
-        pp = p_method(case.modal, r, case.speeds_mps, rho_kgm3=ctx.rho, mach=ms)
+        pk = pk_method(case.modal, tab, case.speeds_mps, rho_kgm3=rho, mach=ms)
+        pp = p_method(case.modal, r, case.speeds_mps, rho_kgm3=rho, mach=ms)
         p_at[ms] = (pp.flutter, r)
         row = {"selected_mach": _f(ms)}
         for nm, res in (("pk", pk), ("p", pp)):
             fp = res.flutter
             row[f"{nm}_tas_mps"] = None if fp is None else fp.speed_mps
-            row[f"{nm}_keas"] = None if fp is None else fp.eas_mps / KNOT
+            row[f"{nm}_keas"] = None if fp is None else fp.eas_mps / KNOT_MPS
             row[f"{nm}_frequency_hz"] = None if fp is None else fp.frequency_hz
             row[f"{nm}_mode"] = None if fp is None else fp.mode_name
         a, b = row["pk_tas_mps"], row["p_tas_mps"]
@@ -325,33 +191,33 @@ def nominal_comparison(ctx: StudyContext, *, lft: bool = True) -> NominalCompari
     mach_rows, pk_sweep = [], None
     if case.has_mach:
         machs = ctx.machs(case)
-        pk_sweep = pk_method(case.modal, case.table, machs=machs, altitude_m=ctx.spec.altitude_m)
+        pk_sweep = pk_method(case.modal, case.table, machs=machs, altitude_m=alt)
         mp = match_point(
             case.modal,
             case.table,
             case.speeds_mps,
-            altitude_m=ctx.spec.altitude_m,
+            altitude_m=alt,
             mach0=ctx.mach_nominal(case),
         )
-        pm = p_method(case.modal, rfa, machs=machs, altitude_m=ctx.spec.altitude_m)
+        pm = p_method(case.modal, rfa, machs=machs, altitude_m=alt)
         for nm, res in (
             ("p-k, Mach iterated (match point)", mp),
             ("p-k, Mach sweep", pk_sweep),
             ("p-method, Mach sweep (RFA interpolated in Mach)", pm),
         ):
             fp = res.flutter
-            mach = None if fp is None else (fp.speed_mps / ctx.a)
+            mach = None if fp is None else (fp.speed_mps / a_mps)
             mach_rows.append(
                 {
                     "method": nm,
                     "mach": mach,
-                    "keas": None if fp is None else fp.eas_mps / KNOT,
+                    "keas": None if fp is None else fp.eas_mps / KNOT_MPS,
                     "frequency_hz": None if fp is None else fp.frequency_hz,
                     "mode": None if fp is None else fp.mode_name,
                 }
             )
         if lft:
-            flt = ctx.mach_lft(case)
+            flt = ctx.mach_lft(case, altitude_m=alt)
             lo = ctx.mach_range(case)[0]
             m = nominal_margin(flt, start=lo)
             pt = m.point
@@ -368,7 +234,7 @@ def nominal_comparison(ctx: StudyContext, *, lft: bool = True) -> NominalCompari
                     "time_s": m.time_s,
                 }
             )
-    state = "nominal" if not ctx.heavy else f"{ctx.nominal_fuel():g} lb/tank"
+    state = case.state_label
     return NominalComparison(state, speed_rows, q_rows, mach_rows, pk_sweep, time.perf_counter() - t0)
 
 
@@ -434,7 +300,7 @@ def _mu_at_critical(ctx, row) -> dict | None:
     from mulft.sweep import mu_sweep
 
     case = ctx.case(row.fuel_lb)
-    structural, _ = _structural(ctx, case, row.fuel_lb)
+    structural, _ = structural_parameters(ctx.spec.robust, case, row.fuel_lb)
     flt = ctx.mach_lft(case, structural)
     pt = row.lowest.point
     if pt is None:

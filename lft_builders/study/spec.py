@@ -59,7 +59,6 @@ from pathlib import Path
 __all__ = ["StudyFileError", "StudySpec", "RobustSpec", "load_study", "parse_study", "load_toml"]
 
 LB_PER_KG = 1 / 0.45359237
-FULL_FUEL_LB = 2600.0
 
 _UNITS = {
     "length": ({"m": 1.0, "ft": 0.3048, "km": 1000.0}, "m"),
@@ -250,9 +249,17 @@ def _check_keys(table, got, allowed):
         raise StudyFileError(f"[{table}]: unknown key(s) {unknown}; allowed: {sorted(allowed)}")
 
 
-def _fuel(table, key, v):
+def _fuel(table, key, v, capacity_lb):
     x = _quantity(table, key, v, "mass")
-    return _range_check(table, key, x, 0.0, FULL_FUEL_LB, what=" lb/tank")
+    return _range_check(table, key, x, 0.0, capacity_lb, what=" lb/tank")
+
+
+def _no_fuel(what):
+    """Error text: which cases have a fuel state (from the registry)."""
+    from lft_builders.cases.registry import fuel_case_names
+
+    names = " / ".join(fuel_case_names())
+    return f"{what}: only the {names} case has"
 
 
 # ------------------------------------------------------------------------------ schema
@@ -263,7 +270,7 @@ _TABLES = {"study", "model", "nominal", "robust", "fuel_sweep"}
 
 def parse_study(data: dict) -> StudySpec:
     """Validate a parsed study dictionary (see the module docstring) into a :class:`StudySpec`."""
-    from lft_builders.cases.registry import case_names
+    from lft_builders.cases.registry import case_entry, case_names
 
     if not isinstance(data, dict):
         raise StudyFileError("a study must be a TOML table")
@@ -283,7 +290,8 @@ def parse_study(data: dict) -> StudySpec:
     if not isinstance(case, str) or case.strip().lower().replace("_", "-") not in case_names():
         raise StudyFileError(f"[study] case: unknown case {case!r}; embedded cases are {case_names()}")
     case = case.strip().lower().replace("_", "-")
-    heavy = case == "heavy-store"
+    entry = case_entry(case)
+    capacity = entry.fuel_capacity_lb
     spec = StudySpec(case=case)
     if "title" in st:
         if not isinstance(st["title"], str):
@@ -301,10 +309,12 @@ def parse_study(data: dict) -> StudySpec:
         )
         spec.altitude_m = _range_check("study", k, alt, -610.0, 20000.0, what=" m")
     if "aero" in st:
-        if not heavy:
-            raise StudyFileError("[study] aero: only the heavy-store case has a choice of aerodynamics")
-        if st["aero"] not in ("auto", "dlm", "strip"):
-            raise StudyFileError(f"[study] aero: {st['aero']!r} is not one of 'auto', 'dlm', 'strip'")
+        if not entry.aero_choices:
+            names = " / ".join(n for n in case_names() if case_entry(n).aero_choices)
+            raise StudyFileError(f"[study] aero: only the {names} case has a choice of aerodynamics")
+        if st["aero"] not in entry.aero_choices:
+            choices = ", ".join(repr(c) for c in entry.aero_choices)
+            raise StudyFileError(f"[study] aero: {st['aero']!r} is not one of {choices}")
         spec.aero = st["aero"]
 
     md = data.get("model", {})
@@ -337,9 +347,9 @@ def parse_study(data: dict) -> StudySpec:
     nm = data.get("nominal", {})
     _check_keys("nominal", nm, {"fuel", "selected_machs"})
     if "fuel" in nm:
-        if not heavy:
-            raise StudyFileError("[nominal] fuel: only the heavy-store case has a fuel state")
-        spec.nominal_fuel_lb = _fuel("nominal", "fuel", nm["fuel"])
+        if not entry.has_fuel:
+            raise StudyFileError(_no_fuel("[nominal] fuel") + " a fuel state")
+        spec.nominal_fuel_lb = _fuel("nominal", "fuel", nm["fuel"], capacity)
     if "selected_machs" in nm:
         ms = _list("nominal", "selected_machs", nm["selected_machs"], "mach")
         for m in ms:
@@ -364,15 +374,13 @@ def parse_study(data: dict) -> StudySpec:
             },
         )
         r = RobustSpec()
-        if not heavy:
+        if not entry.has_fuel:
             for k in ("fuel", "fuel_uncertainty"):
                 if k in rb:
-                    raise StudyFileError(
-                        f'[robust] {k}: only the heavy-store case has a fuel state (use mass = "<p> %")'
-                    )
+                    raise StudyFileError(_no_fuel(f"[robust] {k}") + ' a fuel state (use mass = "<p> %")')
         if "fuel" in rb:
             r.fuel_lb = [
-                _fuel("robust", "fuel", v)
+                _fuel("robust", "fuel", v, capacity)
                 for v in (rb["fuel"] if isinstance(rb["fuel"], list) else [rb["fuel"]])
             ]
         if "fuel_uncertainty" in rb:
@@ -381,18 +389,18 @@ def parse_study(data: dict) -> StudySpec:
                 "fuel_uncertainty",
                 _quantity("robust", "fuel_uncertainty", rb["fuel_uncertainty"], "mass"),
                 0.0,
-                1300.0,
+                0.5 * capacity,
                 what=" lb",
             )
             for f in r.fuel_lb:
-                if f - r.fuel_uncertainty_lb < 0 or f + r.fuel_uncertainty_lb > FULL_FUEL_LB:
+                if f - r.fuel_uncertainty_lb < 0 or f + r.fuel_uncertainty_lb > capacity:
                     raise StudyFileError(
                         f"[robust] fuel_uncertainty: {f:g} +- {r.fuel_uncertainty_lb:g} lb "
-                        f"leaves [0, {FULL_FUEL_LB:g}] lb/tank"
+                        f"leaves [0, {capacity:g}] lb/tank"
                     )
         if "mass" in rb:
-            if heavy:
-                raise StudyFileError("[robust] mass: the heavy-store case takes fuel_uncertainty instead")
+            if entry.has_fuel:
+                raise StudyFileError(f"[robust] mass: the {case} case takes fuel_uncertainty instead")
             r.mass_percent = _range_check(
                 "robust", "mass", _quantity("robust", "mass", rb["mass"], "percent"), 0.0, 50.0, what=" %"
             )
@@ -437,7 +445,7 @@ def parse_study(data: dict) -> StudySpec:
             if rb["search"] not in ("corners", "pattern"):
                 raise StudyFileError(f"[robust] search: {rb['search']!r} is not 'corners' or 'pattern'")
             r.search = rb["search"]
-        if heavy and not r.fuel_lb:
+        if entry.has_fuel and not r.fuel_lb:
             raise StudyFileError("[robust] fuel: missing (the fuel states of the Table-3 rows)")
         if not r.has_structural:
             raise StudyFileError(
@@ -448,12 +456,12 @@ def parse_study(data: dict) -> StudySpec:
     fs = data.get("fuel_sweep")
     if fs is not None:
         _check_keys("fuel_sweep", fs, {"fuel"})
-        if not heavy:
-            raise StudyFileError("[fuel_sweep]: only the heavy-store case has a fuel state")
+        if not entry.has_fuel:
+            raise StudyFileError(_no_fuel("[fuel_sweep]") + " a fuel state")
         if "fuel" not in fs:
             raise StudyFileError("[fuel_sweep] fuel: missing (list of fuel per tank)")
         vals = fs["fuel"] if isinstance(fs["fuel"], list) else [fs["fuel"]]
         if not vals:
             raise StudyFileError("[fuel_sweep] fuel: empty list")
-        spec.fuel_sweep_lb = sorted({_fuel("fuel_sweep", "fuel", v) for v in vals}, reverse=True)
+        spec.fuel_sweep_lb = sorted({_fuel("fuel_sweep", "fuel", v, capacity) for v in vals}, reverse=True)
     return spec

@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from lft_builders.study.report import table3_text, write_report
-from lft_builders.study.runner import FuelSweepResult, StudyResult, run_study
+from lft_builders.study.parts import FuelSweepResult
+from lft_builders.study.runner import StudyResult, run_study
 from lft_builders.study.spec import parse_study
 
 ROOT = Path(__file__).resolve().parents[2]

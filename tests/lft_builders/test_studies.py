@@ -161,7 +161,7 @@ def test_robust_row_against_brute_force(ts_result):
     import itertools
 
     from lft_builders.robust.nominal import p_method_scan
-    from lft_builders.study.runner import StudyContext, _structural
+    from lft_builders.study.context import StudyContext, structural_parameters
 
     (row,) = ts_result.robust
     assert row.confirmed and row.contains_nominal
@@ -169,7 +169,7 @@ def test_robust_row_against_brute_force(ts_result):
     assert lo < row.nominal_mach < hi
     ctx = StudyContext(ts_result.spec)
     case = ctx.case(None)
-    structural, _ = _structural(ctx, case, None)
+    structural, _ = structural_parameters(ctx.spec.robust, case, None)
     flt = ctx.mach_lft(case, structural)
     vals = []
     for combo in itertools.product(*[(sp.lower, sp.upper) for sp in structural]):
@@ -232,16 +232,17 @@ def test_heavy_store_example_study(tmp_path):
 def test_blas_thread_limit_restores_and_validates():
     import numpy as np
 
-    from lft_builders.study.runner import _openblas_handles, blas_thread_limit, run_study
+    from lft_builders.study.blas import blas_thread_limit, openblas_handles
+    from lft_builders.study.runner import run_study
 
-    before = [int(g()) for g, _ in _openblas_handles()]
+    before = [int(g()) for g, _ in openblas_handles()]
     with blas_thread_limit(1):
-        assert all(int(g()) == 1 for g, _ in _openblas_handles())
+        assert all(int(g()) == 1 for g, _ in openblas_handles())
         a = np.random.default_rng(0).standard_normal((50, 50))
         w1 = np.sort_complex(np.linalg.eigvals(a))
-    assert [int(g()) for g, _ in _openblas_handles()] == before
+    assert [int(g()) for g, _ in openblas_handles()] == before
     assert np.allclose(w1, np.sort_complex(np.linalg.eigvals(a)), rtol=1e-10, atol=1e-10)
     with blas_thread_limit(None):
-        assert [int(g()) for g, _ in _openblas_handles()] == before
+        assert [int(g()) for g, _ in openblas_handles()] == before
     with pytest.raises(ValueError, match="blas_threads"):
         run_study(TS_TOML, blas_threads=0)

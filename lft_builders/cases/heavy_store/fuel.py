@@ -34,6 +34,10 @@ import numpy as np
 __all__ = [
     "LB_TO_KG",
     "FULL_FUEL_LB",
+    "NOMINAL_FUEL_LB",
+    "solid_cylinder",
+    "segment_bounds",
+    "segment_basis",
     "COMPARTMENTS",
     "DRAIN_ORDER",
     "FUEL_STATES",
@@ -48,7 +52,12 @@ LB_TO_KG = 0.45359237
 """Pound (mass) to kilogram (exact)."""
 
 FULL_FUEL_LB = 2600.0
-"""Fuel in one full pylon tank [lb] (seed 000), 1179.3 kg."""
+"""Fuel in one full pylon tank [lb] (the heavy-store paper's F-16A/B pylon tank), 1179.3 kg."""
+
+NOMINAL_FUEL_LB = 1000.0
+"""Nominal, partially filled fuel state [lb per tank] (the paper: "partially filled wing pylon tanks",
+amount not given; 1000 lb is also the second Table-3 state): forward compartment full (650 lb),
+middle empty, aft 350 of its 650 lb (``FEP``)."""
 
 
 @dataclass(frozen=True)
@@ -97,8 +106,22 @@ class RigidPart:
     inertia_kgm2: tuple[float, float, float]
 
 
-def _cylinder(name, m, x, length, radius):
-    """Solid uniform cylinder along x."""
+def solid_cylinder(name, m, x, length, radius):
+    """Solid uniform cylinder along x as a :class:`RigidPart`.
+
+    Parameters
+    ----------
+    name : str
+        Part name.
+    m : float
+        Mass [kg].
+    x : float
+        CG along the tank axis [m].
+    length : float
+        Cylinder length [m].
+    radius : float
+        Cylinder radius [m].
+    """
     ixx = 0.5 * m * radius**2
     iyy = m * (length**2 / 12.0 + radius**2 / 4.0)
     return RigidPart(name, m, x, (ixx, iyy, iyy))
@@ -244,7 +267,7 @@ def fuel_state(fuel_lb_per_tank=FULL_FUEL_LB) -> FuelState:
     code = ""
     for c in COMPARTMENTS:
         lb = contents[c.name]
-        parts.append(_cylinder(f"fuel {c.name}", lb * LB_TO_KG, c.centre_x_m, c.length_m, TANK_RADIUS_M))
+        parts.append(solid_cylinder(f"fuel {c.name}", lb * LB_TO_KG, c.centre_x_m, c.length_m, TANK_RADIUS_M))
         code += "F" if lb >= c.capacity_lb - 1e-9 else ("E" if lb <= 1e-9 else "P")
     m = sum(p.mass_kg for p in parts)
     xc = sum(p.mass_kg * p.x_m for p in parts) / m
@@ -253,3 +276,42 @@ def fuel_state(fuel_lb_per_tank=FULL_FUEL_LB) -> FuelState:
     izz = sum(p.inertia_kgm2[2] + p.mass_kg * (p.x_m - xc) ** 2 for p in parts)
     return FuelState(total, total * LB_TO_KG, contents, code, _segment(total, contents), float(m), float(xc),
                      (float(ixx), float(iyy), float(izz)), tuple(parts))
+
+
+_SEGMENTS = {"middle": (1300.0, FULL_FUEL_LB), "aft": (650.0, 1300.0), "forward": (0.0, 650.0)}
+
+
+def segment_bounds(segment: str) -> tuple[float, float]:
+    """Fuel range [lb per tank] of a drain segment (``"middle"``, ``"aft"``, ``"forward"``).
+
+    Parameters
+    ----------
+    segment : str
+        Drain segment name; any other name gives the last (forward) segment.
+
+    Examples
+    --------
+    >>> segment_bounds("aft")
+    (650.0, 1300.0)
+    """
+    return _SEGMENTS.get(segment, (0.0, 650.0))
+
+
+def segment_basis(fuel_lb_per_tank: float) -> tuple[float, tuple[float, float]]:
+    """Full end [lb] of the drain segment a fuel mass belongs to (FFF, FEF, FEE) and its range.
+
+    Parameters
+    ----------
+    fuel_lb_per_tank : float
+        Fuel per tank [lb].
+
+    Examples
+    --------
+    >>> segment_basis(1000.0)
+    (1300.0, (650.0, 1300.0))
+    """
+    if fuel_lb_per_tank > 1300.0:
+        return FULL_FUEL_LB, (1300.0, FULL_FUEL_LB)
+    if fuel_lb_per_tank > 650.0:
+        return 1300.0, (650.0, 1300.0)
+    return 650.0, (0.0, 650.0)

@@ -97,7 +97,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from lft_builders.structure.beam import BeamWing, PointMass, WingPlanform
-from lft_builders.cases.heavy_store.fuel import FuelState, fuel_state
+from lft_builders.cases.heavy_store.fuel import NOMINAL_FUEL_LB, FuelState, fuel_state
 from lft_builders.modal import ModalModel
 
 __all__ = [
@@ -106,7 +106,6 @@ __all__ = [
     "heavy_store_wing",
     "tune_stiffnesses",
     "elastic_axis_sweep_tan",
-    "NOMINAL_FUEL_LB",
     "TARGET_FREQUENCIES_HZ",
     "MODE_KINDS",
     "EI_ROOT_NM2",
@@ -117,11 +116,6 @@ __all__ = [
 ]
 
 # ------------------------------------------------------------------------------ tuned constants
-NOMINAL_FUEL_LB = 1000.0
-"""Nominal, partially filled fuel state [lb per tank] (seed: "partially filled wing pylon tanks",
-amount not given; 1000 lb is also the second Table-3 state): forward compartment full (650 lb),
-middle empty, aft 350 of its 650 lb (``FEP``)."""
-
 TARGET_FREQUENCIES_HZ = (4.93, 5.35, 7.22, 7.52)
 """Seed 000 Fig. 4: wing bending, wing torsion, tank (PT) yaw, tank pitch [Hz]."""
 
@@ -382,9 +376,9 @@ class HeavyStoreWing:
             else:
                 raise KeyError(f"unknown drain segment {segment!r}; choose from {sorted(comp)}")
         c = comp[seg]
-        from lft_builders.cases.heavy_store.fuel import TANK_RADIUS_M, _cylinder
+        from lft_builders.cases.heavy_store.fuel import TANK_RADIUS_M, solid_cylinder
 
-        part = _cylinder(c.name, LB_TO_KG, c.centre_x_m, c.length_m, TANK_RADIUS_M)
+        part = solid_cylinder(c.name, LB_TO_KG, c.centre_x_m, c.length_m, TANK_RADIUS_M)
         unit = FuelState(1.0, LB_TO_KG, {}, "", seg, LB_TO_KG, c.centre_x_m, part.inertia_kgm2,
                          (RigidPart(part.name, part.mass_kg, part.x_m, part.inertia_kgm2),))
         S = _store_expansion(self.params, self.wing)
