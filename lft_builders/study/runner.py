@@ -43,7 +43,7 @@ import numpy as np
 from lft_builders.atmosphere import KNOT_MPS
 from lft_builders.study.blas import blas_thread_limit
 from lft_builders.study.context import StudyContext, structural_parameters
-from lft_builders.study.parts import FuelSweepResult, RobustRow, fuel_sweep, robust_bounds
+from lft_builders.study.parts import FuelSweepResult, fuel_sweep, robust_bounds
 from lft_builders.study.spec import StudySpec, load_study
 from mulft.serialize import json_float
 

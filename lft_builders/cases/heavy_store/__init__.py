@@ -8,6 +8,7 @@ Examples
 """
 
 from lft_builders.cases.heavy_store.fuel import *  # noqa: F403
+from lft_builders.cases.heavy_store.params import *  # noqa: F403
 from lft_builders.cases.heavy_store.model import *  # noqa: F403
 from lft_builders.cases.heavy_store.aero import *  # noqa: F403
 from lft_builders.cases.heavy_store.sweep import *  # noqa: F403

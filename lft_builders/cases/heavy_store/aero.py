@@ -9,7 +9,7 @@ panels (its own lift and side force are neglected); its pylon DOFs get aerodynam
 through the wing motion they induce.
 
 The incidence each DOF shape presents to the lattice is the swept beam's streamwise angle,
-``twist - washout_factor * tan(L_ea) * bending slope`` (:func:`~lft_builders.cases.heavy_store.model.
+``twist - washout_factor * tan(L_ea) * bending slope`` (:func:`~lft_builders.cases.heavy_store.params.
 elastic_axis_sweep_tan`; upward bending of a swept-back wing washes the tip out), the same as in
 the modes' ``mode_shapes["twist_rad"]``, so a direct DLM run on a model's modes equals the projection.
 
@@ -27,7 +27,8 @@ import time
 import numpy as np
 
 from lft_builders.aero.table import GAFTable
-from lft_builders.cases.heavy_store.model import HeavyStoreParameters, HeavyStoreWing, _check_params, _wing, elastic_axis_sweep_tan
+from lft_builders.cases.heavy_store.model import HeavyStoreWing
+from lft_builders.cases.heavy_store.params import HeavyStoreParameters, build_wing, check_params, elastic_axis_sweep_tan
 from lft_builders.modal import ModalModel
 
 __all__ = ["DEFAULT_MACHS", "DEFAULT_K", "AERO_SOURCES", "heavy_store_dof_gaf", "heavy_store_gaf",
@@ -62,7 +63,7 @@ def _resolve_aero(aero: str) -> str:
 
 def _dof_modal(params: HeavyStoreParameters, n_elements: int, n_sample_per_element: int = 8) -> ModalModel:
     """Pseudo modal model whose 'modes' are the beam's free FE DOFs (unit vectors)."""
-    wing = _wing(params, n_elements, 0.0)
+    wing = build_wing(params, n_elements, 0.0)
     nb = 3 * n_elements
     y = np.linspace(0.0, params.semi_span_m, n_elements * n_sample_per_element + 1)
     w, dw, ph = wing.sample(np.eye(nb), y)
@@ -144,7 +145,7 @@ def heavy_store_dof_gaf(params: HeavyStoreParameters | None = None, *, n_element
     ImportError
         ``aero="dlm"`` without panelaero.
     """
-    params = _check_params(params)
+    params = check_params(params)
     src = _resolve_aero(aero)
     key_mach = tuple(float(m) for m in np.atleast_1d(mach))
     key_k = tuple(float(x) for x in np.atleast_1d(k))

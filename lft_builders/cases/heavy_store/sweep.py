@@ -28,7 +28,8 @@ import numpy as np
 
 from lft_builders.cases.heavy_store.aero import heavy_store_gaf
 from lft_builders.cases.heavy_store.fuel import FUEL_STATES, FULL_FUEL_LB, fuel_lb
-from lft_builders.cases.heavy_store.model import HeavyStoreParameters, heavy_store_wing
+from lft_builders.cases.heavy_store.model import heavy_store_wing
+from lft_builders.cases.heavy_store.params import HeavyStoreParameters
 
 __all__ = ["FuelFlutterSweep", "flutter_mach_vs_fuel"]
 
