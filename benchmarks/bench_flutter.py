@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from lft_builders.aero.nastran import read_nastran_gaf
-from lft_builders.flutter.solvers import p_method, pk_method
+from lft_builders.flutter import p_method, pk_method
 from lft_builders.modal import ModalModel
 from lft_builders.aero.rfa import fit_roger
 

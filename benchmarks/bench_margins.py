@@ -27,7 +27,7 @@ import numpy as np
 from lft_builders.robust import lfts
 from lft_builders.aero.table import GAFTable
 from lft_builders.aero.theodorsen import strip_theory_gaf
-from lft_builders.flutter.solvers import p_method
+from lft_builders.flutter import p_method
 from lft_builders.robust.nominal import nominal_margin, p_method_scan
 from lft_builders.robust.margin import brute_force_margins, robust_flutter_margin
 from lft_builders.aero.rfa import RFA, fit_roger

@@ -121,7 +121,7 @@ def _check_mach(case, mach):
 
 
 def _cmd_flutter(args) -> int:
-    from lft_builders.flutter.solvers import k_method, p_method, pk_method
+    from lft_builders.flutter import k_method, p_method, pk_method
 
     case = _load(args)
     rho, alt = _condition(args, case)
@@ -268,7 +268,7 @@ def _cmd_margin(args) -> int:
         start = ctx.mach_range(case)[0]
         unit = ""
     else:
-        from lft_builders.flutter.solvers import p_method
+        from lft_builders.flutter import p_method
 
         ma = mach if mach is not None else (case.mach if case.mach is not None else float(case.table.mach[0]))
         rfa = case.rfa().at_mach(ma) if case.rfa().coefficients.shape[0] > 1 else case.rfa()

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from lft_builders.flutter.solvers import k_method, p_method, pk_method
+from lft_builders.flutter import k_method, p_method, pk_method
 from lft_builders.aero.rfa import fit_roger
 from lft_builders.structure.typical_section import TypicalSection
 

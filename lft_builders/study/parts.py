@@ -141,7 +141,7 @@ def p_method_mach(ctx, case, structural, values, altitude_m=None):
     float or None
         Flutter Mach (the bottom of the range if unstable there; None: stable over the range).
     """
-    from lft_builders.flutter.solvers import p_method
+    from lft_builders.flutter import p_method
 
     alt = ctx.altitude(altitude_m)
     mm = perturbed_modal(case, structural, values)
@@ -316,7 +316,7 @@ def fuel_sweep(ctx: StudyContext, *, altitude_m=None, lft: bool = True, progress
     -------
     FuelSweepResult
     """
-    from lft_builders.flutter.solvers import p_method, pk_method
+    from lft_builders.flutter import p_method, pk_method
     from lft_builders.robust.lfts import mass_parameter
     from lft_builders.robust.nominal import nominal_margin
 

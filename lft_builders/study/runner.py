@@ -120,7 +120,7 @@ def nominal_comparison(ctx: StudyContext, *, altitude_m=None, lft: bool = True) 
     -------
     NominalComparison
     """
-    from lft_builders.flutter.solvers import match_point, p_method, pk_method
+    from lft_builders.flutter import match_point, p_method, pk_method
     from lft_builders.robust.lfts import dynamic_pressure_lft
     from lft_builders.robust.nominal import nominal_margin
 

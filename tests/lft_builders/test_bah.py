@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from lft_builders.aero.nastran import read_f06_eigenvalues, read_f06_flutter_summary, read_nastran_gaf
-from lft_builders.flutter.solvers import p_method, pk_method
+from lft_builders.flutter import p_method, pk_method
 from lft_builders.modal import ModalModel
 from lft_builders.aero.rfa import fit_roger
 

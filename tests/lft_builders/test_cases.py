@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from lft_builders.cases import heavy_store as hs
-from lft_builders.flutter.solvers import k_method, pk_method
+from lft_builders.flutter import k_method, pk_method
 from lft_builders.cases.heavy_store.fuel import TANK_DRY_MASS_KG
 
 

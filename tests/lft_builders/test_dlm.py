@@ -258,9 +258,9 @@ def test_goland_dlm_flutters_above_strip_theory():
 
 def test_goland_dlm_pk_method_cross_check():
     """The same comparison through the package's p-k solver (NASTRAN PK formulation)."""
-    flutter = pytest.importorskip("lft_builders.flutter.solvers")
+    flutter = pytest.importorskip("lft_builders.flutter")
     if not hasattr(flutter, "pk_method"):
-        pytest.skip("lft_builders.flutter.solvers.pk_method not available")
+        pytest.skip("lft_builders.flutter.pk_method not available")
     from lft_builders.aero.theodorsen import strip_theory_gaf
     from lft_builders.structure import goland_wing
 

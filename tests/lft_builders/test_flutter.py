@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from lft_builders.aero.table import GAFTable
-from lft_builders.flutter.solvers import k_method, mac, match_point, match_roots, p_method, pk_method
+from lft_builders.flutter import k_method, mac, match_point, match_roots, p_method, pk_method
 from lft_builders.aero.rfa import fit_roger
 from lft_builders.structure.typical_section import TypicalSection
 

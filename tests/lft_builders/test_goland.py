@@ -1,7 +1,7 @@
 """Goland wing flutter with Theodorsen strip theory, sea level: 137 m/s at 70.7 rad/s (Goland 1945).
 
 Two small flutter solvers are written here, independently of lft_builders.flutter.solvers: a V-g (k) method
-and a NASTRAN-style p-k iteration. When lft_builders.flutter.solvers provides pk_method / k_method, they are
+and a NASTRAN-style p-k iteration. When lft_builders.flutter provides pk_method / k_method, they are
 compared too.
 """
 
@@ -128,10 +128,10 @@ def test_goland_mode_and_c_k_sensitivity():
 
 
 def test_goland_against_lft_builders_flutter(goland):
-    """Cross-check of lft_builders.flutter.solvers (p-k and k) against the independent solvers above."""
-    flutter = pytest.importorskip("lft_builders.flutter.solvers")
+    """Cross-check of lft_builders.flutter (p-k and k) against the independent solvers above."""
+    flutter = pytest.importorskip("lft_builders.flutter")
     if not (hasattr(flutter, "pk_method") and hasattr(flutter, "k_method")):
-        pytest.skip("lft_builders.flutter.solvers.pk_method / k_method not available")
+        pytest.skip("lft_builders.flutter.pk_method / k_method not available")
     mm, tab = goland
     Vp, wp = pk_flutter(mm.M, mm.K, tab, RHO, np.arange(60.0, 200.0, 10.0))
     res = flutter.pk_method(mm, tab, np.linspace(60.0, 200.0, 29), rho_kgm3=RHO)

@@ -76,7 +76,7 @@ def _polynomial_rfa(rfa, fit):
 
 
 def test_goland_dq_margin_equals_p_method(goland4):
-    from lft_builders.flutter.solvers import p_method
+    from lft_builders.flutter import p_method
 
     mm, rfa = goland4
     r5 = rfa.at_mach(0.5)
@@ -99,7 +99,7 @@ def test_goland_dq_margin_equals_p_method(goland4):
 
 
 def test_goland_mach_match_point_equals_mach_fitted_p_method(goland4):
-    from lft_builders.flutter.solvers import p_method
+    from lft_builders.flutter import p_method
 
     mm, rfa = goland4
     flt = lfts.mach_lft(mm, rfa, mach=0.3, mach_range=(0.3, 0.8), altitude_m=0.0, order=2)

@@ -141,7 +141,7 @@ def test_heavy_store_mach_lft_flutter_equals_pk(heavy_store_dlm, fuel):
     Regression: bunched automatic lags + a p11 crossing search that missed the in-range crossing
     gave flutter Mach 1.5-3.3 (outside the fit range) for 1500-2000 lb; p-k gives 0.575 at 1500 lb.
     """
-    from lft_builders.flutter.solvers import pk_method
+    from lft_builders.flutter import pk_method
     from lft_builders.robust.nominal import nominal_margin
 
     m, tab = heavy_store_dlm[fuel]

@@ -24,7 +24,7 @@ def test_hodges_pierce_speed_margin_jones():
 
 @pytest.mark.parametrize("frozen", [False, True])
 def test_dq_margin_equals_p_method(ts_case, frozen):
-    from lft_builders.flutter.solvers import p_method
+    from lft_builders.flutter import p_method
 
     ts, mm, rfa = ts_case
     r6 = rfa.at_mach(0.6)
@@ -50,7 +50,7 @@ def _dense_rfa(fit, n=201):
 
 
 def test_mach_match_point_equals_mach_fitted_p_method(ts_case):
-    from lft_builders.flutter.solvers import p_method
+    from lft_builders.flutter import p_method
 
     ts, mm, rfa = ts_case
     flt = lfts.mach_lft(mm, rfa, mach=0.4, mach_range=(0.3, 0.8), density_kgm3=1.225,

@@ -123,7 +123,7 @@ def flutter_mach_vs_fuel(fuel_lb_per_tank=(2600, 2200, 1800, 1500, 1300, 1000, 6
     -------
     FuelFlutterSweep
     """
-    from lft_builders.flutter.solvers import pk_method
+    from lft_builders.flutter import pk_method
 
     fuels = [fuel_lb(f) for f in np.atleast_1d(np.asarray(fuel_lb_per_tank, dtype=object))]
     out_m, out_f, kinds, start, labels = [], [], [], [], []
