@@ -19,7 +19,8 @@ import time
 import numpy as np
 import scipy.linalg as sla
 
-from lft_builders.aero.dlm import dlm_gaf_table, dlm_pressures, wing_aerogrid
+from lft_builders.aero.dlm import dlm_gaf_table, dlm_pressures
+from lft_builders.aero.dlm_grid import wing_aerogrid
 from lft_builders.aero.theodorsen import strip_theory_gaf
 from lft_builders.structure import WingPlanform, goland_wing
 

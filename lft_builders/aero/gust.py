@@ -299,7 +299,8 @@ def dlm_gust_column(modal_model, k, mach: float, *, n_chord: int = 6, n_span: in
     -------
     GustColumn
     """
-    from lft_builders.aero.dlm import beam_mode_fields, dlm_generalised_forces, dlm_pressures, wing_aerogrid
+    from lft_builders.aero.dlm import dlm_generalised_forces, dlm_pressures
+    from lft_builders.aero.dlm_grid import beam_mode_fields, wing_aerogrid
 
     shapes = getattr(modal_model, "mode_shapes", None) or {}
     pf = planform if planform is not None else shapes.get("planform")

@@ -54,14 +54,12 @@ from lft_builders.robust import lft_core as core
 from mulft.descriptor import descriptor_closed_a, descriptor_plant, reduce_blocks
 from lft_builders.robust.mach_fit import (  # noqa: F401 - re-exported (public API of this module)
     MachPolynomialFit,
-    _rfa_parts,
-    _single_mach_coeffs,
     fit_mach_polynomials,
+    single_mach_coefficients,
 )
 from lft_builders.modal import ModalModel
 from lft_builders.robust.parameters import (  # noqa: F401 - re-exported (public API of this module)
     StructuralParameter,
-    _modes_mask,
     damping_parameter,
     mass_parameter,
     stiffness_parameter,
@@ -382,7 +380,7 @@ def dynamic_pressure_lft(model: ModalModel, rfa, *, speed_mps: float, q_pa: floa
     """
     t0 = time.perf_counter()
     model = _check_model(model)
-    coef, betas, b, mach_used = _single_mach_coeffs(rfa, mach)
+    coef, betas, b, mach_used = single_mach_coefficients(rfa, mach)
     if coef.shape[-1] != model.n_modes:
         raise ValueError(f"RFA has {coef.shape[-1]} modes, the model {model.n_modes}")
     V = float(speed_mps)
@@ -410,7 +408,7 @@ def speed_lft(model: ModalModel, rfa, *, density_kgm3: float, speed_mps: float, 
     """
     t0 = time.perf_counter()
     model = _check_model(model)
-    coef, betas, b, mach_used = _single_mach_coeffs(rfa, mach)
+    coef, betas, b, mach_used = single_mach_coefficients(rfa, mach)
     if coef.shape[-1] != model.n_modes:
         raise ValueError(f"RFA has {coef.shape[-1]} modes, the model {model.n_modes}")
     rho = float(density_kgm3)

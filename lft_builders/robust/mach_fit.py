@@ -16,6 +16,7 @@ from lft_builders.robust import lft_core as core
 __all__ = [
     "MachPolynomialFit",
     "fit_mach_polynomials",
+    "single_mach_coefficients",
 ]
 
 
@@ -59,7 +60,20 @@ def _rfa_parts(rfa):
     return coef, betas, b, mach
 
 
-def _single_mach_coeffs(rfa, mach):
+def single_mach_coefficients(rfa, mach):
+    """Roger coefficients of an RFA at one Mach number (interpolated when the RFA has several).
+
+    Parameters
+    ----------
+    rfa : RFA or tuple
+        The rational approximation (or ``(coefficients, betas, b_ref[, mach])``).
+    mach : float or None
+        Mach number (None: the RFA must have a single Mach number).
+
+    Returns
+    -------
+    (coefficients (3+N, n, n), betas (N,), b_ref, mach used)
+    """
     coef, betas, b, machs = _rfa_parts(rfa)
     if coef.shape[0] == 1:
         return coef[0], betas, b, (None if np.isnan(machs[0]) else float(machs[0]))

@@ -19,12 +19,11 @@ from scipy.special import hankel2
 pytest.importorskip("panelaero")
 
 from lft_builders.aero.dlm import (  # noqa: E402
-    beam_mode_fields,
     dlm_gaf_table,
     dlm_generalised_forces,
     dlm_pressures,
-    wing_aerogrid,
 )
+from lft_builders.aero.dlm_grid import beam_mode_fields, wing_aerogrid  # noqa: E402
 from lft_builders.modal import ModalModel  # noqa: E402
 from lft_builders.structure import WingPlanform  # noqa: E402
 

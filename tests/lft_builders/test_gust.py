@@ -6,7 +6,7 @@ import pytest
 from lft_builders.aero.gust import (GustColumn, dlm_gust_column, section_gust_forces, sears_closed_form,
                                     sears_function, strip_gust_column)
 from lft_builders.aero.piston import piston_body_gaf, piston_body_gust
-from lft_builders.structure.beam import WingPlanform
+from lft_builders.structure.planform import WingPlanform
 from lft_builders.modal import ModalModel
 
 

@@ -18,7 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from lft_builders.cases.heavy_store.fuel import FuelState
-from lft_builders.structure.beam import BeamWing, PointMass, WingPlanform
+from lft_builders.structure.beam import BeamWing
+from lft_builders.structure.planform import PointMass, WingPlanform
 
 __all__ = [
     "HeavyStoreParameters",
