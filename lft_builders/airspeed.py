@@ -65,17 +65,36 @@ def _ret(v, *inputs):
 
 
 def mps_to_knots(speed_mps):
-    """m/s -> knots. ``mps_to_knots(KNOT_MPS) == 1``."""
+    """m/s -> knots. ``mps_to_knots(KNOT_MPS) == 1``.
+
+    Parameters
+    ----------
+    speed_mps : float or array
+        Speed [m/s].
+    """
     return _ret(_arr("speed_mps", speed_mps, nonneg=False) / KNOT_MPS, speed_mps)
 
 
 def knots_to_mps(speed_kt):
-    """knots -> m/s (1 kt = 1852/3600 m/s)."""
+    """knots -> m/s (1 kt = 1852/3600 m/s).
+
+    Parameters
+    ----------
+    speed_kt : float or array
+        Speed [knots].
+    """
     return _ret(_arr("speed_kt", speed_kt, nonneg=False) * KNOT_MPS, speed_kt)
 
 
 def dynamic_pressure_pa(density_kgm3, tas_mps):
     """q = rho V^2 / 2 [Pa] from density [kg/m^3] and true airspeed [m/s].
+
+    Parameters
+    ----------
+    density_kgm3 : float or array
+        Air density [kg/m^3], > 0.
+    tas_mps : float or array
+        True airspeed [m/s].
 
     Examples
     --------
@@ -90,47 +109,117 @@ def dynamic_pressure_pa(density_kgm3, tas_mps):
 
 
 def dynamic_pressure_from_mach_pa(mach, altitude_m, *, geopotential: bool = False):
-    """q = gamma p M^2 / 2 [Pa] at ISA altitude."""
+    """q = gamma p M^2 / 2 [Pa] at ISA altitude.
+
+    Parameters
+    ----------
+    mach : float or array
+        Mach number.
+    altitude_m : float or array
+        Geometric altitude [m] (geopotential with ``geopotential=True``).
+    geopotential : bool
+        Whether ``altitude_m`` is geopotential rather than geometric.
+    """
     m = _arr("mach", mach)
     p = isa(altitude_m, geopotential=geopotential).pressure_pa
     return _ret(0.5 * GAMMA * p * m * m, mach, altitude_m)
 
 
 def tas_to_eas(tas_mps, altitude_m, *, geopotential: bool = False):
-    """True -> equivalent airspeed [m/s]: EAS = TAS sqrt(rho / rho0)."""
+    """True -> equivalent airspeed [m/s]: EAS = TAS sqrt(rho / rho0).
+
+    Parameters
+    ----------
+    tas_mps : float or array
+        True airspeed [m/s].
+    altitude_m : float or array
+        Geometric altitude [m] (geopotential with ``geopotential=True``).
+    geopotential : bool
+        Whether ``altitude_m`` is geopotential rather than geometric.
+    """
     v = _arr("tas_mps", tas_mps)
     s = isa(altitude_m, geopotential=geopotential)
     return _ret(v * np.sqrt(s.density_kgm3 / RHO0_KGM3), tas_mps, altitude_m)
 
 
 def eas_to_tas(eas_mps, altitude_m, *, geopotential: bool = False):
-    """Equivalent -> true airspeed [m/s]."""
+    """Equivalent -> true airspeed [m/s].
+
+    Parameters
+    ----------
+    eas_mps : float or array
+        Equivalent airspeed [m/s].
+    altitude_m : float or array
+        Geometric altitude [m] (geopotential with ``geopotential=True``).
+    geopotential : bool
+        Whether ``altitude_m`` is geopotential rather than geometric.
+    """
     v = _arr("eas_mps", eas_mps)
     s = isa(altitude_m, geopotential=geopotential)
     return _ret(v * np.sqrt(RHO0_KGM3 / s.density_kgm3), eas_mps, altitude_m)
 
 
 def tas_to_mach(tas_mps, altitude_m, *, geopotential: bool = False):
-    """True airspeed [m/s] -> Mach number."""
+    """True airspeed [m/s] -> Mach number.
+
+    Parameters
+    ----------
+    tas_mps : float or array
+        True airspeed [m/s].
+    altitude_m : float or array
+        Geometric altitude [m] (geopotential with ``geopotential=True``).
+    geopotential : bool
+        Whether ``altitude_m`` is geopotential rather than geometric.
+    """
     v = _arr("tas_mps", tas_mps)
     return _ret(v / isa(altitude_m, geopotential=geopotential).speed_of_sound_mps, tas_mps, altitude_m)
 
 
 def mach_to_tas(mach, altitude_m, *, geopotential: bool = False):
-    """Mach number -> true airspeed [m/s]."""
+    """Mach number -> true airspeed [m/s].
+
+    Parameters
+    ----------
+    mach : float or array
+        Mach number.
+    altitude_m : float or array
+        Geometric altitude [m] (geopotential with ``geopotential=True``).
+    geopotential : bool
+        Whether ``altitude_m`` is geopotential rather than geometric.
+    """
     m = _arr("mach", mach)
     return _ret(m * isa(altitude_m, geopotential=geopotential).speed_of_sound_mps, mach, altitude_m)
 
 
 def mach_to_eas(mach, altitude_m, *, geopotential: bool = False):
-    """Mach -> EAS [m/s]: EAS = a0 M sqrt(p / p0) (since rho a^2 = gamma p)."""
+    """Mach -> EAS [m/s]: EAS = a0 M sqrt(p / p0) (since rho a^2 = gamma p).
+
+    Parameters
+    ----------
+    mach : float or array
+        Mach number.
+    altitude_m : float or array
+        Geometric altitude [m] (geopotential with ``geopotential=True``).
+    geopotential : bool
+        Whether ``altitude_m`` is geopotential rather than geometric.
+    """
     m = _arr("mach", mach)
     s = isa(altitude_m, geopotential=geopotential)
     return _ret(A0_MPS * m * np.sqrt(s.pressure_pa / P0_PA), mach, altitude_m)
 
 
 def eas_to_mach(eas_mps, altitude_m, *, geopotential: bool = False):
-    """EAS [m/s] -> Mach."""
+    """EAS [m/s] -> Mach.
+
+    Parameters
+    ----------
+    eas_mps : float or array
+        Equivalent airspeed [m/s].
+    altitude_m : float or array
+        Geometric altitude [m] (geopotential with ``geopotential=True``).
+    geopotential : bool
+        Whether ``altitude_m`` is geopotential rather than geometric.
+    """
     v = _arr("eas_mps", eas_mps)
     s = isa(altitude_m, geopotential=geopotential)
     return _ret(v / (A0_MPS * np.sqrt(s.pressure_pa / P0_PA)), eas_mps, altitude_m)
@@ -144,7 +233,17 @@ def _subsonic(name, m):
 
 
 def impact_pressure_pa(mach, altitude_m, *, geopotential: bool = False):
-    """Pitot impact pressure ``qc = p [(1 + 0.2 M^2)^3.5 - 1]`` [Pa] (subsonic, isentropic)."""
+    """Pitot impact pressure ``qc = p [(1 + 0.2 M^2)^3.5 - 1]`` [Pa] (subsonic, isentropic).
+
+    Parameters
+    ----------
+    mach : float or array
+        Mach number.
+    altitude_m : float or array
+        Geometric altitude [m] (geopotential with ``geopotential=True``).
+    geopotential : bool
+        Whether ``altitude_m`` is geopotential rather than geometric.
+    """
     m = _arr("mach", mach)
     _subsonic("impact_pressure_pa", m)
     p = isa(altitude_m, geopotential=geopotential).pressure_pa
@@ -153,6 +252,15 @@ def impact_pressure_pa(mach, altitude_m, *, geopotential: bool = False):
 
 def mach_to_cas(mach, altitude_m, *, geopotential: bool = False):
     """Mach -> calibrated airspeed [m/s] (compressible, subsonic).
+
+    Parameters
+    ----------
+    mach : float or array
+        Mach number.
+    altitude_m : float or array
+        Geometric altitude [m] (geopotential with ``geopotential=True``).
+    geopotential : bool
+        Whether ``altitude_m`` is geopotential rather than geometric.
 
     Examples
     --------
@@ -168,7 +276,17 @@ def mach_to_cas(mach, altitude_m, *, geopotential: bool = False):
 
 
 def cas_to_mach(cas_mps, altitude_m, *, geopotential: bool = False):
-    """Calibrated airspeed [m/s] -> Mach (compressible, subsonic)."""
+    """Calibrated airspeed [m/s] -> Mach (compressible, subsonic).
+
+    Parameters
+    ----------
+    cas_mps : float or array
+        Calibrated airspeed [m/s], below the sea-level speed of sound.
+    altitude_m : float or array
+        Geometric altitude [m] (geopotential with ``geopotential=True``).
+    geopotential : bool
+        Whether ``altitude_m`` is geopotential rather than geometric.
+    """
     v = _arr("cas_mps", cas_mps)
     if np.any(v >= A0_MPS):
         raise ValueError(f"CAS {np.max(v):.4g} m/s >= sea-level speed of sound: subsonic relation only")
@@ -180,31 +298,80 @@ def cas_to_mach(cas_mps, altitude_m, *, geopotential: bool = False):
 
 
 def tas_to_cas(tas_mps, altitude_m, *, geopotential: bool = False):
-    """TAS [m/s] -> CAS [m/s]."""
+    """TAS [m/s] -> CAS [m/s].
+
+    Parameters
+    ----------
+    tas_mps : float or array
+        True airspeed [m/s].
+    altitude_m : float or array
+        Geometric altitude [m] (geopotential with ``geopotential=True``).
+    geopotential : bool
+        Whether ``altitude_m`` is geopotential rather than geometric.
+    """
     return mach_to_cas(tas_to_mach(tas_mps, altitude_m, geopotential=geopotential), altitude_m,
                        geopotential=geopotential)
 
 
 def cas_to_tas(cas_mps, altitude_m, *, geopotential: bool = False):
-    """CAS [m/s] -> TAS [m/s]."""
+    """CAS [m/s] -> TAS [m/s].
+
+    Parameters
+    ----------
+    cas_mps : float or array
+        Calibrated airspeed [m/s], below the sea-level speed of sound.
+    altitude_m : float or array
+        Geometric altitude [m] (geopotential with ``geopotential=True``).
+    geopotential : bool
+        Whether ``altitude_m`` is geopotential rather than geometric.
+    """
     return mach_to_tas(cas_to_mach(cas_mps, altitude_m, geopotential=geopotential), altitude_m,
                        geopotential=geopotential)
 
 
 def eas_to_cas(eas_mps, altitude_m, *, geopotential: bool = False):
-    """EAS [m/s] -> CAS [m/s]."""
+    """EAS [m/s] -> CAS [m/s].
+
+    Parameters
+    ----------
+    eas_mps : float or array
+        Equivalent airspeed [m/s].
+    altitude_m : float or array
+        Geometric altitude [m] (geopotential with ``geopotential=True``).
+    geopotential : bool
+        Whether ``altitude_m`` is geopotential rather than geometric.
+    """
     return mach_to_cas(eas_to_mach(eas_mps, altitude_m, geopotential=geopotential), altitude_m,
                        geopotential=geopotential)
 
 
 def cas_to_eas(cas_mps, altitude_m, *, geopotential: bool = False):
-    """CAS [m/s] -> EAS [m/s]."""
+    """CAS [m/s] -> EAS [m/s].
+
+    Parameters
+    ----------
+    cas_mps : float or array
+        Calibrated airspeed [m/s], below the sea-level speed of sound.
+    altitude_m : float or array
+        Geometric altitude [m] (geopotential with ``geopotential=True``).
+    geopotential : bool
+        Whether ``altitude_m`` is geopotential rather than geometric.
+    """
     return mach_to_eas(cas_to_mach(cas_mps, altitude_m, geopotential=geopotential), altitude_m,
                        geopotential=geopotential)
 
 
 def keas_to_mach(keas, altitude_m, *, geopotential: bool = False):
     """Equivalent airspeed [knots] -> Mach.
+
+    Parameters
+    ----------
+    keas : float or array
+        Equivalent airspeed [knots].
+    altitude_m : float or array
+        Geometric altitude [m] (geopotential with ``geopotential=True``).
+    geopotential : bool
+        Whether ``altitude_m`` is geopotential rather than geometric.
 
     Examples
     --------
@@ -215,25 +382,75 @@ def keas_to_mach(keas, altitude_m, *, geopotential: bool = False):
 
 
 def mach_to_keas(mach, altitude_m, *, geopotential: bool = False):
-    """Mach -> equivalent airspeed [knots]."""
+    """Mach -> equivalent airspeed [knots].
+
+    Parameters
+    ----------
+    mach : float or array
+        Mach number.
+    altitude_m : float or array
+        Geometric altitude [m] (geopotential with ``geopotential=True``).
+    geopotential : bool
+        Whether ``altitude_m`` is geopotential rather than geometric.
+    """
     return mps_to_knots(mach_to_eas(mach, altitude_m, geopotential=geopotential))
 
 
 def kcas_to_mach(kcas, altitude_m, *, geopotential: bool = False):
-    """Calibrated airspeed [knots] -> Mach."""
+    """Calibrated airspeed [knots] -> Mach.
+
+    Parameters
+    ----------
+    kcas : float or array
+        Calibrated airspeed [knots].
+    altitude_m : float or array
+        Geometric altitude [m] (geopotential with ``geopotential=True``).
+    geopotential : bool
+        Whether ``altitude_m`` is geopotential rather than geometric.
+    """
     return cas_to_mach(knots_to_mps(kcas), altitude_m, geopotential=geopotential)
 
 
 def mach_to_kcas(mach, altitude_m, *, geopotential: bool = False):
-    """Mach -> calibrated airspeed [knots]."""
+    """Mach -> calibrated airspeed [knots].
+
+    Parameters
+    ----------
+    mach : float or array
+        Mach number.
+    altitude_m : float or array
+        Geometric altitude [m] (geopotential with ``geopotential=True``).
+    geopotential : bool
+        Whether ``altitude_m`` is geopotential rather than geometric.
+    """
     return mps_to_knots(mach_to_cas(mach, altitude_m, geopotential=geopotential))
 
 
 def ktas_to_mach(ktas, altitude_m, *, geopotential: bool = False):
-    """True airspeed [knots] -> Mach."""
+    """True airspeed [knots] -> Mach.
+
+    Parameters
+    ----------
+    ktas : float or array
+        True airspeed [knots].
+    altitude_m : float or array
+        Geometric altitude [m] (geopotential with ``geopotential=True``).
+    geopotential : bool
+        Whether ``altitude_m`` is geopotential rather than geometric.
+    """
     return tas_to_mach(knots_to_mps(ktas), altitude_m, geopotential=geopotential)
 
 
 def mach_to_ktas(mach, altitude_m, *, geopotential: bool = False):
-    """Mach -> true airspeed [knots]."""
+    """Mach -> true airspeed [knots].
+
+    Parameters
+    ----------
+    mach : float or array
+        Mach number.
+    altitude_m : float or array
+        Geometric altitude [m] (geopotential with ``geopotential=True``).
+    geopotential : bool
+        Whether ``altitude_m`` is geopotential rather than geometric.
+    """
     return mps_to_knots(mach_to_tas(mach, altitude_m, geopotential=geopotential))

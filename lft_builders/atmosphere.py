@@ -77,7 +77,13 @@ _T_BASE, _P_BASE = _layer_bases()
 
 
 def geopotential_altitude_m(altitude_m):
-    """Geopotential altitude ``H = r0 z / (r0 + z)`` [m] of a geometric altitude z [m]."""
+    """Geopotential altitude ``H = r0 z / (r0 + z)`` [m] of a geometric altitude z [m].
+
+    Parameters
+    ----------
+    altitude_m : float or array
+        Geometric altitude [m] (geopotential with ``geopotential=True``).
+    """
     z = np.asarray(altitude_m, dtype=float)
     return R0_EARTH_M * z / (R0_EARTH_M + z)
 
@@ -102,7 +108,23 @@ def _check_altitude(altitude_m, geopotential):
 
 @dataclass
 class AtmosphereState:
-    """ISA state at one altitude (or arrays of them). All fields SI."""
+    """ISA state at one altitude (or arrays of them). All fields SI.
+
+    Parameters
+    ----------
+    altitude_m : float or ndarray
+        Geometric altitude [m].
+    geopotential_altitude_m : float or ndarray
+        Geopotential altitude [m].
+    temperature_k : float or ndarray
+        Temperature [K].
+    pressure_pa : float or ndarray
+        Static pressure [Pa].
+    density_kgm3 : float or ndarray
+        Density [kg/m^3].
+    speed_of_sound_mps : float or ndarray
+        Speed of sound [m/s].
+    """
 
     altitude_m: float | np.ndarray
     geopotential_altitude_m: float | np.ndarray
@@ -137,6 +159,8 @@ def isa(altitude_m, *, geopotential: bool = False) -> AtmosphereState:
     ----------
     altitude_m : float or array
         Geometric altitude [m] (or geopotential with ``geopotential=True``), -5 km ... 86 km.
+    geopotential : bool
+        Whether ``altitude_m`` is geopotential rather than geometric.
 
     Returns
     -------
@@ -312,10 +336,26 @@ def _scalar(name, v):
 
 
 def density_kgm3(altitude_m, *, geopotential: bool = False):
-    """ISA density [kg/m^3]."""
+    """ISA density [kg/m^3].
+
+    Parameters
+    ----------
+    altitude_m : float or array
+        Geometric altitude [m] (geopotential with ``geopotential=True``).
+    geopotential : bool
+        Whether ``altitude_m`` is geopotential rather than geometric.
+    """
     return isa(altitude_m, geopotential=geopotential).density_kgm3
 
 
 def speed_of_sound_mps(altitude_m, *, geopotential: bool = False):
-    """ISA speed of sound [m/s]."""
+    """ISA speed of sound [m/s].
+
+    Parameters
+    ----------
+    altitude_m : float or array
+        Geometric altitude [m] (geopotential with ``geopotential=True``).
+    geopotential : bool
+        Whether ``altitude_m`` is geopotential rather than geometric.
+    """
     return isa(altitude_m, geopotential=geopotential).speed_of_sound_mps
