@@ -1,6 +1,6 @@
 """Tabulated generalised aerodynamic forces Q(ik, Mach).
 
-Convention (DESIGN.md section 4): reduced frequency ``k = omega * b_ref / V`` with ``b_ref`` [m]
+Convention: reduced frequency ``k = omega * b_ref / V`` with ``b_ref`` [m]
 stored on the table (NASTRAN: ``b_ref = REFC / 2``); the generalised aerodynamic force on the modal
 coordinates is ``q * Q(ik) * eta`` with ``q = rho V^2 / 2`` [Pa].
 

@@ -8,12 +8,12 @@ with the published or independent reference numbers it is checked against:
                    R.T. Jones' C(k)); textbook U_f = 2.170 b omega_theta = 108.5 m/s,
                    omega_f = 0.644 omega_theta. Incompressible: the table is repeated at Mach
                    0.1-0.6 so that Mach (match-point) LFTs can be built on it.
-``goland``         Goland wing (DESIGN.md section 7), 4 modes, Theodorsen strip theory (exact
+``goland``         Goland wing, 4 modes, Theodorsen strip theory (exact
                    C(k)), sea level; reference flutter 137 m/s at 70.7 rad/s. Incompressible
                    table repeated at Mach 0.2-0.7 like the typical section.
 ``bah``            NASTRAN BAH wing (SOL 145 PK, Mach 0.2, rho = 1.225 kg/m^3) from the OP4 in
                    ``tests/data/bah_plane``; NASTRAN: mode 4 flutters near 394 m/s, 3.18 Hz.
-``heavy-store``    Open surrogate of seed 000's F-16 heavy-store wing
+``heavy-store``    Open surrogate of the F-16 heavy-store wing of "Flutter Analysis for the F-16A/B in Heavy Store Configuration"
                    (:mod:`lft_builders.cases.heavy_store.model`): 4 modes, DLM (panelaero) or strip theory
                    over Mach 0.4-0.9, sea level. Option ``fuel_lb_per_tank``.
 ``launcher``       Open launch-vehicle surrogate (:mod:`lft_builders.cases.launcher`, not a published

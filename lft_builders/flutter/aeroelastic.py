@@ -1,4 +1,4 @@
-"""State-space aeroelastic model (seed 000 Eq. (7)) from a modal model and a Roger RFA.
+"""State-space aeroelastic model (Eq. (7) of the heavy-store paper) from a modal model and a Roger RFA.
 
 Modal equations with the aerodynamic force ``q Q(pbar) eta``, ``pbar = s b / V`` and Roger's
 ``Q(pbar) = A0 + pbar A1 + pbar^2 A2 + sum_i pbar/(pbar + beta_i) A_(2+i)``::
@@ -150,7 +150,7 @@ def _check_pair(modal, rfa):
 
 def aeroelastic_state_space(modal: ModalModel, rfa: RFA, *, rho_kgm3=None, speed_mps=None, mach=None,
                             altitude_m=None, C_g=None) -> AeroelasticStateSpace:
-    """State-space aeroelastic model at one flight condition (seed 000 Eq. (7)).
+    """State-space aeroelastic model at one flight condition (Eq. (7) of the heavy-store paper).
 
     Parameters
     ----------

@@ -1,6 +1,6 @@
 """Flutter results: V-g-f data per mode, flutter and divergence points (see :mod:`lft_builders.flutter.solvers`).
 
-Damping conventions (DESIGN.md section 4): ``g = 2 Re(p) / Im(p)`` (NASTRAN's DAMPING; ``g ~ -2 zeta``
+Damping conventions: ``g = 2 Re(p) / Im(p)`` (NASTRAN's DAMPING; ``g ~ -2 zeta``
 near the axis, positive means unstable) and ``zeta = -Re(p) / |p|`` for an
 oscillatory root ``p`` [rad/s]; for a real root (frequency 0) ``g = Re(p) REFC / (V ln 2)`` as in
 NASTRAN's PK output (``REFC = 2 b_ref``), so that divergence shows as a sign change of g too.
@@ -152,7 +152,7 @@ class FlutterResult:
         }
 
     def plot(self, ax=None, *, modes=None, x: str = "speed"):
-        """V-g and V-f diagrams (seed 000 Figs. 6-7 style). ``ax``: a pair of axes, or None.
+        """V-g and V-f diagrams (the heavy-store paper's Fig. 6-7 style). ``ax``: a pair of axes, or None.
 
         ``x`` is ``"speed"`` (true airspeed, m/s), ``"eas"`` or ``"sweep"`` (the sweep variable).
         Returns the pair of axes.

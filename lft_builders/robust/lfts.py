@@ -1,6 +1,6 @@
 """Flutter LFT builders: the aeroelastic state space as an LFT in flight and structural parameters.
 
-The aeroelastic model is seed 000 Eq. (7) with our reduced-frequency convention ``k = omega b / V``
+The aeroelastic model is Eq. (7) of the heavy-store paper with our reduced-frequency convention ``k = omega b / V``
 (``b`` = the table's ``b_ref``) and Roger's RFA ``Q(pbar) = A0 + pbar A1 + pbar^2 A2 +
 sum_j pbar/(pbar + beta_j) A_(2+j)``, ``pbar = s b / V``::
 
@@ -16,10 +16,10 @@ part of its realisation in ``1/delta``), and the repetition before and after is 
 
 Builders
 --------
-* :func:`dynamic_pressure_lft`: ``q = q0 + dq`` at a fixed speed and Mach (seed Eqs. 12-19); the
+* :func:`dynamic_pressure_lft`: ``q = q0 + dq`` at a fixed speed and Mach (the paper's Eq. 12-19); the
   exact version has ``dq`` also in the apparent mass ``M - A2 (b/V)^2 q`` (entering by inversion);
-  ``frozen_apparent_mass=True`` keeps ``q0`` there (seed Eq. 30 with ``dq = 0``).
-* :func:`mach_lft`: Mach at a fixed altitude (seed Eqs. 20-29): ``q = rho a^2 Ma^2 / 2`` and
+  ``frozen_apparent_mass=True`` keeps ``q0`` there (the paper's Eq. 30 with ``dq = 0``).
+* :func:`mach_lft`: Mach at a fixed altitude (the paper's Eq. 20-29): ``q = rho a^2 Ma^2 / 2`` and
   ``b/V = b/(a Ma)`` exact, RFA coefficient matrices fitted per element as polynomials in Mach
   (:func:`fit_mach_polynomials` in :mod:`lft_builders.robust.mach_fit`, re-exported here; order
   selectable, fit error reported; common lag roots).
@@ -178,7 +178,7 @@ class FlutterLFT:
         return descriptor_closed_a(self.plant, [d[n] for n in self.plant["names"]])
 
     def direct_state_matrix(self, values=None) -> np.ndarray:
-        """State matrix built directly (seed Eq. 7) from the perturbed M, C, K and the
+        """State matrix built directly (the paper's Eq. 7) from the perturbed M, C, K and the
         coefficients at the flight condition, without any LFT machinery."""
         phys = self._physical(values)
         M, C, K = self.model.M, self.model.C, self.model.K
@@ -348,7 +348,7 @@ def _flight_parameter(name, nominal, rng, what):
 def dynamic_pressure_lft(model: ModalModel, rfa, *, speed_mps: float, q_pa: float, q_range_pa,
                          mach: float | None = None, structural=(), frozen_apparent_mass: bool = False,
                          name: str = "q", tol: float = 1e-11) -> FlutterLFT:
-    """LFT in the dynamic pressure ``q`` [Pa] at a fixed true airspeed and Mach (seed Eqs. 12-19).
+    """LFT in the dynamic pressure ``q`` [Pa] at a fixed true airspeed and Mach (the paper's Eq. 12-19).
 
     Parameters
     ----------
@@ -366,8 +366,8 @@ def dynamic_pressure_lft(model: ModalModel, rfa, *, speed_mps: float, q_pa: floa
         Mach number of the RFA to use (reported in flight conditions).
     structural : sequence of StructuralParameter
     frozen_apparent_mass : bool
-        Keep ``q_pa`` (the nominal) in the apparent-mass term ``M - A2 (b/V)^2 q`` (seed Eq. 30 with
-        ``dq = 0``: affine LFT, as in the seed's numerical LFT). Default: exact (``dq`` enters the
+        Keep ``q_pa`` (the nominal) in the apparent-mass term ``M - A2 (b/V)^2 q`` (the paper's Eq. 30 with
+        ``dq = 0``: affine LFT, as in the paper's numerical LFT). Default: exact (``dq`` enters the
         mass by inversion).
     name : str
         Block name (default ``"q"``).
@@ -428,7 +428,7 @@ def mach_lft(model: ModalModel, rfa, *, mach: float, mach_range, altitude_m: flo
              density_kgm3: float | None = None, sound_speed_mps: float | None = None, order: int = 2,
              fit: MachPolynomialFit | None = None, structural=(), name: str = "mach",
              tol: float = 1e-11) -> FlutterLFT:
-    """LFT in the Mach number at a fixed altitude (seed Eqs. 20-29): one repeated real Mach block.
+    """LFT in the Mach number at a fixed altitude (the paper's Eq. 20-29): one repeated real Mach block.
 
     ``V = a Ma``, ``q = rho a^2 Ma^2 / 2`` and ``b / V = b / (a Ma)`` exact; the RFA coefficient
     matrices are polynomials of ``order`` in Mach fitted per element over the RFA's Mach numbers

@@ -1,4 +1,4 @@
-"""RFA access and the Mach polynomial fit of RFA coefficient matrices (seed 000 Eqs. 20-23).
+"""RFA access and the Mach polynomial fit of RFA coefficient matrices (Eq. (20) of the heavy-store paper-23).
 
 Split out of :mod:`lft_builders.robust.lfts` (which re-exports :class:`MachPolynomialFit` and
 :func:`fit_mach_polynomials` and uses the RFA access helpers for its builders). An RFA is
@@ -179,7 +179,7 @@ def fit_mach_polynomials(rfa, order: int = 2) -> MachPolynomialFit:
     rfa : lft_builders.aero.rfa.RFA or tuple (coefficients, betas, b_ref, mach)
         A multi-Mach Roger fit with common lag roots (``fit_roger`` on a table with a Mach axis).
     order : int
-        Polynomial order (default 2, seed Eq. 23); at most ``n_mach - 1``. The fit is in the centred,
+        Polynomial order (default 2, the paper's Eq. 23); at most ``n_mach - 1``. The fit is in the centred,
         scaled variable ``t = (Ma - center) / scale`` in [-1, 1] (well conditioned for any order).
         Over a wide Mach range with compressibility (e.g. 0.4-0.9 by DLM) order 3 is markedly
         better than 2 (heavy-store case: flutter Mach within 0.3-0.9 % of p-k with 3-4 lags,

@@ -162,7 +162,7 @@ def damping_parameter(model: ModalModel, name: str = "damping", lower: float = 0
     """Additive structural damping ``g`` on all or chosen modes (viscous equivalent at each mode).
 
     ``C(g) = C0 + g * diag(sqrt(K_jj M_jj))`` on the chosen modes, i.e. a modal damping ratio
-    ``zeta = g / 2`` (``g = 0.03`` as in seed 000 Table 3). Default nominal: ``lower``.
+    ``zeta = g / 2`` (``g = 0.03`` as in the heavy-store paper's Table 3). Default nominal: ``lower``.
     """
     mask = _modes_mask(model, modes)
     d = np.sqrt(np.clip(np.diag(model.K) * np.diag(model.M), 0, None)) * mask

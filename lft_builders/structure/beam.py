@@ -390,7 +390,7 @@ class BeamWing:
 def goland_wing(n_elements: int = 20, *, point_masses: Sequence[PointMass] = (), **overrides) -> BeamWing:
     """The Goland wing (clean cantilever) as a :class:`BeamWing`.
 
-    Data (DESIGN.md section 7; Goland 1945): semi-span 6.096 m, chord 1.8288 m, elastic axis 33 %
+    Data (Goland 1945): semi-span 6.096 m, chord 1.8288 m, elastic axis 33 %
     chord, CG 43 % chord, 35.71 kg/m, pitch inertia 8.64 kg m^2/m about the EA, EI 9.77e6 N m^2,
     GJ 0.987581e6 N m^2. Keywords override any BeamWing field.
 

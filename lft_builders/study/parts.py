@@ -184,7 +184,7 @@ def robust_bounds(ctx: StudyContext, *, altitude_m=None, progress: bool = False)
         nom = nominal_margin(flt, start=lo)
         nominal_mach = None if nom.point is None else nom.point.value
         # search="corners": xtol > 0.5 stops the pattern search after the box corners and the centre
-        # (seed 000 Table 3 found its extremes on the corners); "pattern" refines the best corner.
+        # (the heavy-store paper's Table 3 found its extremes on the corners); "pattern" refines the best corner.
         # Both ends share one evaluator: the corners are screened by the p-method once and the exact
         # crossing runs only where it decides an extreme (lft_builders.robust.margin.FlutterEvaluator).
         lowest, highest = robust_flutter_range(
@@ -240,7 +240,7 @@ def robust_bounds(ctx: StudyContext, *, altitude_m=None, progress: bool = False)
 
 @dataclass
 class FuelSweepResult:
-    """Flutter Mach versus fuel per tank (seed 000 Fig. 9), three methods side by side.
+    """Flutter Mach versus fuel per tank (the heavy-store paper's Fig. 9), three methods side by side.
 
     ``lft_mach``: exact crossing of the fuel-mass Mach LFT of the point's drain segment (modal basis
     fixed at the segment's full end, ``basis_lb``); ``p_method_mach`` and ``pk_mach``: Mach sweeps with
@@ -279,7 +279,7 @@ class FuelSweepResult:
         }
 
     def plot(self, ax=None):
-        """Flutter Mach vs fuel drained from FFF (seed Fig. 9 axes); returns the Axes."""
+        """Flutter Mach vs fuel drained from FFF (the paper's Fig. 9 axes); returns the Axes."""
         import matplotlib.pyplot as plt
 
         if ax is None:

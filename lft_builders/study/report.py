@@ -3,9 +3,9 @@
 :func:`write_report` puts into a directory:
 
 * ``report.json`` -- :meth:`lft_builders.study.runner.StudyResult.to_dict` (JSON-safe);
-* ``table3.csv`` (seed 000 Table 3 layout, one column per state and side, plus the p-method
+* ``table3.csv`` (the heavy-store paper's Table 3 layout, one column per state and side, plus the p-method
   confirmation and the nominal check), ``table1_speeds.csv``, ``table2_q.csv``,
-  ``table2_mach.csv`` (seed Tables 1-2 style), ``fig9_fuel_sweep.csv``, ``mu_critical.csv``;
+  ``table2_mach.csv`` (the paper's Tables 1-2 style), ``fig9_fuel_sweep.csv``, ``mu_critical.csv``;
 * ``vg_vf.png`` (p-k Mach sweep at the nominal state), ``mu_critical.png`` (mu vs frequency at the
   critical Mach), ``fig9_flutter_mach_vs_fuel.png``, ``table3.png``.
 

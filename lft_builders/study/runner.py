@@ -3,20 +3,20 @@
 A study (:class:`lft_builders.study.spec.StudySpec`, usually from a TOML file) runs on one embedded
 case (:mod:`lft_builders.cases.registry`) at one altitude:
 
-* :func:`nominal_comparison` -- seed 000 Tables 1-2: flutter speed (TAS, KEAS) by p-k on the table
+* :func:`nominal_comparison` -- the heavy-store paper's Tables 1-2: flutter speed (TAS, KEAS) by p-k on the table
   and by the p-method on the RFA at each selected aerodynamic Mach; the flutter dynamic pressure by
-  the p-method and by the dynamic-pressure LFT (exact and with the apparent mass frozen, seed
+  the p-method and by the dynamic-pressure LFT (exact and with the apparent mass frozen, the paper's
   Eq. 30); the match-point flutter Mach by p-k (Mach iterated), by the p-method (Mach sweep) and by
   the exact crossing of the Mach LFT.
-* :func:`robust_bounds` -- seed 000 Table 3: per state (fuel per tank for the heavy store) the
+* :func:`robust_bounds` -- the heavy-store paper's Table 3: per state (fuel per tank for the heavy store) the
   lowest and the highest match-point flutter Mach over the box of fuel (or generalised mass),
   structural damping and stiffness, with the parameter values that produce them
   (:func:`lft_builders.robust.margin.robust_flutter_margin` on a Mach LFT), each worst case confirmed
   by the p-method at those values, and the check that the range contains the state's nominal
   flutter Mach.
-* :func:`fuel_sweep` -- seed 000 Fig. 9 (heavy store): flutter Mach versus fuel from FFF to EEE by
+* :func:`fuel_sweep` -- the heavy-store paper's Fig. 9 (heavy store): flutter Mach versus fuel from FFF to EEE by
   the exact crossing of a fuel-mass LFT (one run per drain segment, modal basis fixed at the
-  segment's full end, as the seed's three runs) and by the p-method and p-k with each state's own
+  segment's full end, as the paper's three runs) and by the p-method and p-k with each state's own
   modes, side by side.
 
 :func:`run_study` runs all requested parts and returns a :class:`StudyResult` (``to_dict()``,

@@ -13,9 +13,9 @@ The incidence each DOF shape presents to the lattice is the swept beam's streamw
 elastic_axis_sweep_tan`; upward bending of a swept-back wing washes the tip out), the same as in
 the modes' ``mode_shapes["twist_rad"]``, so a direct DLM run on a model's modes equals the projection.
 
-Default table: Mach 0.4-0.9 (step 0.1, the seed's fitting range), 14 reduced frequencies
+Default table: Mach 0.4-0.9 (step 0.1, the paper's fitting range), 14 reduced frequencies
 ``k = omega b_ref / V`` from 0 to 1 with ``b_ref`` = half the mean geometric chord (1.125 m), 6 x 14
-doublet-lattice boxes on the half wing with the antisymmetric image (seed 000 uses antisymmetric
+doublet-lattice boxes on the half wing with the antisymmetric image (the heavy-store paper uses antisymmetric
 modes), Theodorsen strip theory with a Prandtl-Glauert correction as the fallback.
 """
 
@@ -35,7 +35,7 @@ __all__ = ["DEFAULT_MACHS", "DEFAULT_K", "AERO_SOURCES", "heavy_store_dof_gaf", 
            "project_gaf"]
 
 DEFAULT_MACHS = (0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
-"""Mach numbers of the default table (seed 000 fits its LFT over Mach 0.4-0.9)."""
+"""Mach numbers of the default table (the heavy-store paper fits its LFT over Mach 0.4-0.9)."""
 
 DEFAULT_K = (0.0, 0.02, 0.05, 0.08, 0.11, 0.14, 0.17, 0.2, 0.25, 0.3, 0.4, 0.5, 0.7, 1.0)
 """Reduced frequencies ``omega b_ref / V`` of the default table (flutter near k = 0.1-0.25)."""
@@ -128,7 +128,7 @@ def heavy_store_dof_gaf(params: HeavyStoreParameters | None = None, *, n_element
     n_chord, n_span : int
         DLM boxes on the half wing.
     symmetry : {"antisymmetric", "symmetric", "none"}
-        Image of the half wing (DLM only; seed 000's modes are antisymmetric).
+        Image of the half wing (DLM only; the heavy-store paper's modes are antisymmetric).
     n_strips : int
         Strip-theory strips.
 

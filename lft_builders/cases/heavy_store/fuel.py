@@ -1,12 +1,12 @@
 """Pylon fuel tank of the heavy-store wing surrogate: compartments, drain sequence, rigid-body data.
 
-The tank of seed 000 (F-16A/B pylon tank, 2600 lb of fuel when full) has three compartments,
+The tank of "Flutter Analysis for the F-16A/B in Heavy Store Configuration" (F-16A/B pylon tank, 2600 lb of fuel when full) has three compartments,
 forward, middle and aft, drained in the sequence
 
     FFF (2600 lb) -> FEF (1300 lb, middle drained first) -> FEE (650 lb, then aft) -> EEE (0, forward)
 
 so the tank's mass, centre of gravity and inertia move irregularly (piecewise linearly in the fuel
-mass, with a different slope on each of the three drain segments). The capacities follow the seed's
+mass, with a different slope on each of the three drain segments). The capacities follow the paper's
 naming of the intermediate states: FEF is "half full" (middle = 1300 lb) and FEE "quarter full"
 (aft = forward = 650 lb).
 
@@ -84,7 +84,7 @@ DRAIN_ORDER = ("middle", "aft", "forward")
 """Seed 000's resequenced drain order: middle first, then aft, then forward."""
 
 FUEL_STATES = {"FFF": 2600.0, "FEF": 1300.0, "FEE": 650.0, "EEE": 0.0}
-"""The seed's named fuel states [lb per tank]: F = full, E = empty (forward, middle, aft)."""
+"""The paper's named fuel states [lb per tank]: F = full, E = empty (forward, middle, aft)."""
 
 TANK_DRY_MASS_KG = 190.0
 """Empty tank + pylon + fittings [kg]; CG at the tank centre."""

@@ -1,7 +1,7 @@
-"""Heavy-store wing: an OPEN SURROGATE of seed 000's F-16A/B wing with a pylon fuel tank.
+"""Heavy-store wing: an OPEN SURROGATE of the F-16A/B wing of "Flutter Analysis for the F-16A/B in Heavy Store Configuration" with a pylon fuel tank.
 
-The F-16 NASTRAN model of seed 000 is not public. This module builds an open model of the same
-physics, tuned openly to the seed's published numbers; it is *not* the F-16 and its flutter numbers
+The F-16 NASTRAN model of "Flutter Analysis for the F-16A/B in Heavy Store Configuration" is not public. This module builds an open model of the same
+physics, tuned openly to the paper's published numbers; it is *not* the F-16 and its flutter numbers
 are not F-16 numbers.
 
 Model
@@ -32,17 +32,17 @@ The beam has no lateral or yaw freedom, so the *tank-yaw* mode couples to the wi
 lateral motion of the tank's CG, which lies below the wing (wing roll) and ahead of the pivot (tank
 yaw): it carries a little wing bending and hence a little aerodynamic force, but the tank's own
 side force is not modelled (no tank panels), nor the missile's. The physics that matters for the
-flutter of seed 000, wing bending - wing torsion coupling modulated by the tank's mass and centre
+flutter of the heavy-store paper, wing bending - wing torsion coupling modulated by the tank's mass and centre
 of gravity, is fully in the planar model.
 
 Tuning (open)
 -------------
-Targets, from seed 000 Fig. 4 and the text, at the partially filled nominal state
+Targets, from Fig. 4 of the paper and the text, at the partially filled nominal state
 ``NOMINAL_FUEL_LB`` = 1000 lb/tank (forward compartment full, middle empty, aft 350 of 650 lb;
-the seed does not give its nominal fuel, and 1000 lb is its second Table-3 state):
+the paper does not give its nominal fuel, and 1000 lb is its second Table-3 state):
 
 ==========================  ===========  ====================================
-mode                        seed [Hz]    tuned by
+mode                        paper [Hz]    tuned by
 ==========================  ===========  ====================================
 1 wing bending              4.93         ``EI_ROOT_NM2``
 2 wing torsion              5.35         ``GJ_ROOT_NM2``
@@ -55,12 +55,12 @@ The four stiffnesses are the solution of the four frequency equations at the nom
 after changing any constant), rounded to 4 significant digits (every frequency within 0.1 % of its
 target, tested within 1 %). The other constants were chosen by hand and by a Nelder-Mead search
 over tip-store inertia, mass and CG offset, section CG, elastic axis, pylon station, tank position
-and nominal fuel (objective: the seed's flutter numbers below; DLM p-k Mach sweeps at sea level),
+and nominal fuel (objective: the paper's flutter numbers below; DLM p-k Mach sweeps at sea level),
 then rounded:
 
 * ``washout_factor = 1`` (the swept beam's kinematic washout): without it the wing's torsional
   divergence tendency makes the lower branch dive and the flutter is a hump mode whose peak
-  negative damping is below 0.03, so the seed's +0.03 damping corner removes it. With it the
+  negative damping is below 0.03, so the paper's +0.03 damping corner removes it. With it the
   bending frequency rises with airspeed and the torsion frequency falls toward it: classical
   bending-torsion flutter of the torsion branch, steep at the full-tank end (dg/dMach about 0.4 at
   2000 lb: +0.03 damping delays flutter by about 0.08 Mach instead of removing it).
@@ -72,12 +72,12 @@ then rounded:
   flutter Mach; draining the aft one moves the tank CG forward (mass balance), and the flutter Mach
   rises again.
 
-Achieved (:func:`lft_builders.cases.heavy_store.flutter_mach_vs_fuel`, DLM, p-k, sea level; seed in brackets):
+Achieved (:func:`lft_builders.cases.heavy_store.flutter_mach_vs_fuel`, DLM, p-k, sea level; the paper's in brackets):
 flutter Mach 0.78 at FFF [0.70], 0.69 at 2000 lb, 0.58 at FEF [0.58], 0.71 at the 1000-lb nominal
 [0.70 nominal, 0.696 p-k], 0.87 at 900 lb, stable to Mach 0.9 from about 850 lb down to EEE (FEE
-and EEE) [seed: FEE similar to FEF, EEE stable to 0.9]; torsion mode at 4.9-5.2 Hz throughout.
-Still different from the seed: FEE does not flutter below Mach 0.9 here (the rise after FEF is
-steeper than the F-16's), and at the nominal state itself the crossing is shallow (the seed says
+and EEE) [paper: FEE similar to FEF, EEE stable to 0.9]; torsion mode at 4.9-5.2 Hz throughout.
+Still different from the paper: FEE does not flutter below Mach 0.9 here (the rise after FEF is
+steeper than the F-16's), and at the nominal state itself the crossing is shallow (the paper says
 the same of FEF): +0.03 damping removes flutter there below Mach 0.9.
 
 Examples
@@ -225,7 +225,7 @@ class HeavyStoreWing:
 
         Constant within a drain segment (``"middle"``: 2600-1300 lb, ``"aft"``: 1300-650,
         ``"forward"``: 650-0); default the segment this fuel state drains next. Across segment
-        boundaries the slope changes (seed 000 ran its mass-perturbed LFT in three separate runs for
+        boundaries the slope changes (the heavy-store paper ran its mass-perturbed LFT in three separate runs for
         the same reason).
 
         Examples
@@ -318,7 +318,7 @@ def heavy_store_wing(fuel_lb_per_tank=NOMINAL_FUEL_LB, *, n_modes: int = 4, n_el
     n_elements : int
         Beam elements (default 12: within 0.5 % of the 24-element frequencies).
     damping_g : float or array
-        Structural damping g of the modes (default 0, as the seed's nominal analysis).
+        Structural damping g of the modes (default 0, as the paper's nominal analysis).
     params : HeavyStoreParameters, optional
         Model constants (default: the tuned surrogate).
     n_sample_per_element : int

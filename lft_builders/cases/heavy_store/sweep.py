@@ -36,7 +36,7 @@ __all__ = ["FuelFlutterSweep", "flutter_mach_vs_fuel"]
 
 @dataclass
 class FuelFlutterSweep:
-    """Matched flutter Mach versus fuel (seed 000 Fig. 9 style), p-k Mach sweep at one altitude.
+    """Matched flutter Mach versus fuel (the heavy-store paper's Fig. 9 style), p-k Mach sweep at one altitude.
 
     Attributes
     ----------
@@ -80,7 +80,7 @@ class FuelFlutterSweep:
                 "aero_source": self.aero_source, "notes": {k: str(v) for k, v in self.notes.items()}}
 
     def plot(self, ax=None):
-        """Flutter Mach versus fuel drained from FFF (seed Fig. 9 axes); returns the Axes."""
+        """Flutter Mach versus fuel drained from FFF (the paper's Fig. 9 axes); returns the Axes."""
         import matplotlib.pyplot as plt
 
         if ax is None:
