@@ -1,39 +1,24 @@
 """Classical flutter solvers: p-method (RFA state space) and the matched-point p-k (Mach iterated).
 
-p-k and the k-method on the table are in :mod:`lft_builders.flutter.pk`.
-
-Equation of motion in modal coordinates::
-
-    M eta'' + C eta' + K (1 + i g) eta = q Q(ik) eta,    k = omega b_ref / V,  q = rho V^2 / 2
-
-* :func:`pk_method` iterates on k for every mode and flight condition until ``k = Im(p) b / V``:
-
-  - ``formulation="nastran"`` (default): NASTRAN's PK equation (Rodden & Johnson eq. 2-131), real
-    matrices: ``[M p^2 + (C - q b Q^I/(V k)) p + (K - q Q^R)] u = 0``; structural damping enters as
-    ``G_s / omega``; ``Q^I / k`` at ``k -> 0`` uses the first positive tabulated k.
-  - ``formulation="complex"``: the standard complex-p p-k, ``[M p^2 + C p + K + i G_s - q Q(ik)] u = 0``.
-
-  Both agree exactly where the damping is zero (the flutter point).
 * :func:`p_method`: eigenvalues of the state-space model (:mod:`lft_builders.flutter.aeroelastic`) built
-  from a Roger RFA, over a speed, dynamic-pressure or Mach sweep.
-* :func:`k_method`: ``K (1 + i g) u = omega^2 [M + (rho/2)(b/k)^2 Q(ik)] u`` at each k; the required
-  damping g against V = omega b / k (V-g). Rigid-body modes (omega = 0) are not represented.
+  from a Roger RFA, over a speed, dynamic-pressure or Mach sweep (the sweeps of
+  :func:`lft_builders.flutter.pk.pk_method`); static divergence from ``K - q A0`` exactly in q.
 * :func:`match_point`: p-k at a fixed altitude with the Mach number iterated to match the speed.
 
-Mode tracking uses the MAC of the mode shapes plus eigenvalue proximity (one-to-one). Flutter
-points are the zero crossings of g (negative to positive), interpolated between sweep points and
-refined by root finding; a branch that carries no aerodynamic force (``q |Q v| < 1e-8 |K v|``) is
-never reported as flutter. Divergence is a real root crossing zero.
+Modes are tracked by MAC and eigenvalue proximity; flutter points are the zero crossings of the
+damping g, refined by root finding (see :mod:`lft_builders.flutter.pk` for the equation of motion).
 
 Examples
 --------
 >>> import numpy as np
 >>> from lft_builders.structure.typical_section import TypicalSection
+>>> from lft_builders.aero.rfa import fit_roger
 >>> ts = TypicalSection.hodges_pierce()
 >>> table = ts.gaf_table(np.linspace(0.0, 2.0, 201), theodorsen="hp")
->>> res = pk_method(ts.modal_model(), table, np.linspace(0.5, 3.0, 26), rho_kgm3=ts.rho_kgm3)
->>> round(res.flutter.speed_mps, 2), round(float(2 * np.pi * res.flutter.frequency_hz), 3)
-(2.17, 0.644)
+>>> rfa = fit_roger(table, n_lags=2)
+>>> res = p_method(ts.modal_model(), rfa, np.linspace(0.5, 3.0, 26), rho_kgm3=ts.rho_kgm3)
+>>> 2.0 < res.flutter.speed_mps < 2.4
+True
 """
 
 from __future__ import annotations
