@@ -26,7 +26,7 @@ NOT_YET = {
     "lft_builders.flutter.aeroelastic", "lft_builders.flutter.pk", "lft_builders.flutter.result",
     "lft_builders.flutter.solvers", "lft_builders.gust.loads", "lft_builders.gust.matched",
     "lft_builders.gust.response", "lft_builders.gust.study", "lft_builders.io", "lft_builders.modal",
-    "lft_builders.robust.certificates", "lft_builders.robust.lfts", "lft_builders.robust.mach_fit",
+    "lft_builders.robust.lfts", "lft_builders.robust.mach_fit",
     "lft_builders.robust.margin", "lft_builders.robust.nominal", "lft_builders.robust.parameters",
     "lft_builders.structure.beam", "lft_builders.study.blas", "lft_builders.study.parts",
     "lft_builders.study.report", "lft_builders.study.runner", "lft_builders.study.spec",
