@@ -1,0 +1,1 @@
+"""Flutter-constrained design optimisation of beam wings (design variables, constraints, objectives)."""
