@@ -112,7 +112,22 @@ class StripAero:
         return np.einsum("j,iaj,jab,kbj->ik", self.dy, self.Phi, blocks, self.Phi)
 
     def Q(self, k: float) -> np.ndarray:
-        """Q(ik) (n, n), per unit dynamic pressure."""
+        """Q(ik) (n, n), per unit dynamic pressure (the sum of :func:`section_gaf` blocks, vectorised)."""
+        r = self.b / self.b_ref
+        kl = float(k) * r
+        C = np.asarray(theodorsen_c(kl, self.theodorsen)) * prandtl_glauert_factor(self.mach)
+        a, b = self.a, self.b
+        ik, wa = 1j * kl, 1.0 + (0.5 - a) * 1j * kl
+        blk = np.zeros((b.size, 2, 2), dtype=complex)
+        blk[:, 0, 0] = -4 * np.pi * C * ik + 2 * np.pi * kl**2
+        blk[:, 0, 1] = -4 * np.pi * b * C * wa - 2 * np.pi * b * (ik + a * kl**2)
+        blk[:, 1, 0] = 4 * np.pi * b * (a + 0.5) * C * ik - 2 * np.pi * b * a * kl**2
+        blk[:, 1, 1] = 4 * np.pi * b**2 * (a + 0.5) * C * wa + 2 * np.pi * b**2 * (
+            (0.125 + a * a) * kl**2 - (0.5 - a) * ik)
+        return self._sum(blk)
+
+    def Q_reference(self, k: float) -> np.ndarray:
+        """Q(ik) summed from :func:`section_gaf` strip by strip (slow; a check of :meth:`Q`)."""
         r = self.b / self.b_ref
         blocks = np.stack([section_gaf(float(k) * r[j], self.a[j], self.b[j], theodorsen=self.theodorsen,
                                        mach=self.mach) for j in range(self.b.size)])

@@ -100,7 +100,7 @@ class FlutterConstraint:
     """
 
     def __init__(self, design, *, rho_kgm3: float, speed_max_mps: float, speed_min_mps: float | None = None,
-                 n_k: int = 80, n_strips: int = 30, theodorsen: str = "exact", damping_g: float = 0.0):
+                 n_k: int = 50, n_strips: int = 30, theodorsen: str = "exact", damping_g: float = 0.0):
         self.design = design
         self.rho = float(rho_kgm3)
         self.v_max = float(speed_max_mps)
