@@ -6,6 +6,7 @@ Subcommands (every one takes ``--json`` for machine-readable output)::
     mulft flutter CASE --method p|pk|k [--mach M] [--altitude H] [--fuel LB]
     mulft margin CASE --param q|mach [--uncertain mass=5,damping=0.03,stiffness=10] [--fuel LB]
     mulft study FILE.toml --out DIR               # report.json, CSV tables, PNG plots in DIR
+    mulft optimise FILE.toml --out DIR            # flutter-constrained design, Pareto front
     mulft demo                                    # the typical-section demo
 
 Errors (unknown case, bad study file, missing file, bad values) print one line naming the problem
@@ -423,6 +424,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", help="output directory (gust studies: default <file>_report)")
     common(s)
     s.set_defaults(func=_cmd_study)
+
+    o = sub.add_parser("optimise", help="flutter-constrained design optimisation: front, chosen design")
+    o.add_argument("file", help="optimisation file (TOML), e.g. examples/hale_flutter.toml")
+    o.add_argument("--out", required=True, help="output directory")
+    common(o)
+    o.set_defaults(func=lambda a: __import__("lft_builders.design.cli", fromlist=["x"]).run_cli(a, _emit))
 
     d = sub.add_parser("demo", help="run the embedded default job (typical-section robust flutter)")
     common(d)

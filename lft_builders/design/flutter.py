@@ -208,7 +208,7 @@ class FlutterConstraint:
         n = self.design.n
         if best is None:
             return FlutterSolution(self.v_max, np.nan, False, np.zeros(n), np.zeros(n))
-        w, V = best
+        w, V = float(best[0]), float(best[1])
         if not gradient:
             return FlutterSolution(V, w, True, np.full(n, np.nan), np.full(n, np.nan))
         mu, u, wl, den, Dw, DV = self._eig_near_zero(M, K, w, V)

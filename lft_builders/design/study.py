@@ -1,0 +1,248 @@
+"""Run an optimisation study: baseline, SLSQP optimum, NSGA-II front, independent re-checks, report.
+
+``mulft optimise FILE.toml --out DIR`` writes ``DIR/optimisation.json`` (everything, JSON-safe),
+``DIR/designs.csv`` (every design the genetic algorithm evaluated), ``DIR/front.csv``, and the
+figures ``designs.png`` (all designs, feasible or not, with the front: the form of Figs. 10 of
+Mardanpour et al., "Optimization of HALE vehicle subject to flutter speed constraint") and
+``power.png`` (front with power contours, the chosen design and the gradient optimum: their Fig. 11).
+
+Checks (in ``checks``):
+
+* every front design is re-checked by an independent p-k solve -- the design's own
+  :class:`~lft_builders.structure.beam.BeamWing` (plies as mass on the elastic axis), its own modes,
+  the strip-theory table of :func:`lft_builders.aero.theodorsen.strip_theory_gaf` and
+  :func:`lft_builders.flutter.solvers.pk_method` -- flutter-free up to the required speed;
+* the front is non-dominated;
+* the SLSQP optimum lies on or near the front: its power is within 1 % of the front's lowest power
+  and no front design dominates it by more than 1 % of the front's objective ranges.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from lft_builders.design.optimise import mass_drag_front, minimise_power
+from mulft.pareto import non_dominated
+
+__all__ = ["OptimisationResult", "run_optimisation", "independent_flutter_speed", "write_optimisation_report"]
+
+
+def independent_flutter_speed(design, x, *, rho_kgm3: float, speed_max_mps: float, n_modes: int = 6,
+                              n_speeds: int = 25, n_strips: int = 40) -> float:
+    """Lowest flutter speed of design ``x`` by p-k on the design's own modes (NaN: none below the max).
+
+    Parameters
+    ----------
+    design : BeamDesign
+    x : (n,) array
+    rho_kgm3 : float
+    speed_max_mps : float
+        Top of the speed sweep [m/s].
+    n_modes, n_speeds, n_strips : int
+        Modes of the design's own model, sweep points, strips of the aerodynamic table.
+
+    Returns
+    -------
+    float
+    """
+    from lft_builders.aero.theodorsen import strip_theory_gaf
+    from lft_builders.flutter.solvers import pk_method
+
+    wing = design.wing_at(x)
+    mm = wing.modal_model(int(n_modes))
+    b = wing.planform.mean_semi_chord_m()
+    v = np.linspace(0.1 * speed_max_mps, speed_max_mps, int(n_speeds))
+    k_max = 1.5 * mm.natural_frequencies_rad()[-1] * b / v[0]
+    k = np.concatenate([[0.0], np.geomspace(1e-3, k_max, 60)])
+    table = strip_theory_gaf(mm, k, n_strips=int(n_strips))
+    res = pk_method(mm, table, v, rho_kgm3=rho_kgm3)
+    return float(res.flutter_speed_mps)
+
+
+@dataclass
+class OptimisationResult:
+    """Everything a study produced (see the module docstring)."""
+
+    baseline: object
+    gradient: object
+    front: object
+    chosen: object
+    table: list
+    checks: dict
+    timings_s: dict
+    robust: dict = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return all(bool(v["ok"]) for v in self.checks.values())
+
+    def to_dict(self) -> dict:
+        return {"baseline": self.baseline.to_dict(), "gradient_optimum": self.gradient.to_dict(),
+                "front": self.front.to_dict(), "chosen": self.chosen.to_dict(), "table": self.table,
+                "checks": self.checks, "timings_s": self.timings_s, "robust": self.robust, "ok": self.ok}
+
+    def summary(self) -> str:
+        lines = [f"{'':<22}{'baseline':>12}{'chosen (GA)':>14}{'SLSQP':>12}"]
+        for row in self.table:
+            lines.append(f"{row['quantity']:<22}" + "".join(
+                f"{('-' if row[k] is None else format(row[k], '.4g')) if not isinstance(row[k], str) else row[k]:>{w}}"
+                for k, w in (("baseline", 12), ("chosen", 14), ("slsqp", 12))))
+        lines.append("checks: " + ", ".join(f"{k} {'ok' if v['ok'] else 'FAILED'}" for k, v in self.checks.items()))
+        return "\n".join(lines)
+
+
+def run_optimisation(spec, *, progress: bool = False) -> OptimisationResult:
+    """Run the study of an :class:`~lft_builders.design.spec.OptimisationSpec`.
+
+    Parameters
+    ----------
+    spec : OptimisationSpec
+    progress : bool
+        Print one line per stage.
+
+    Returns
+    -------
+    OptimisationResult
+    """
+    prob, d = spec.problem, spec.design
+    t = {}
+    t0 = time.perf_counter()
+    base = prob.evaluate(d.baseline, keep=False)
+    grad = minimise_power(prob, maxiter=spec.optimise["slsqp_maxiter"], n_starts=spec.optimise["slsqp_starts"],
+                          seed=spec.optimise["seed"])
+    t["slsqp"] = time.perf_counter() - t0
+    if progress:
+        print(f"SLSQP: power {grad.evaluation.power_w:.4g} W, flutter {grad.evaluation.flutter_speed_mps:.4g} m/s")
+    t0 = time.perf_counter()
+    front = mass_drag_front(prob, population=spec.optimise["population"],
+                            generations=spec.optimise["generations"], seed=spec.optimise["seed"])
+    t["nsga2"] = time.perf_counter() - t0
+    if progress:
+        print(f"NSGA-II: {len(front.evaluations)} designs, {front.front.size} on the front")
+    fr = [front.evaluations[i] for i in front.front]
+    if not fr:
+        raise ValueError(f"{spec.source}: no feasible design found by the genetic algorithm")
+    ic = int(np.argmin([e.power_w for e in fr]))
+    chosen = fr[ic]
+    t0 = time.perf_counter()
+    rc = spec.recheck
+    kw = dict(rho_kgm3=prob.flutter.rho, speed_max_mps=prob.flutter.v_max, n_modes=rc["n_modes"],
+              n_speeds=rc["n_speeds"], n_strips=rc["n_strips"])
+    indep = [independent_flutter_speed(d, e.x, **kw) for e in fr]
+    v_base = independent_flutter_speed(d, base.x, **kw)
+    v_grad = independent_flutter_speed(d, grad.x, **kw)
+    t["recheck"] = time.perf_counter() - t0
+    free = [not (np.isfinite(v) and v < prob.v_req) for v in indep]
+    F = np.array([[e.added_mass_kg, e.drag_increment_n] for e in fr])
+    p_front = min(e.power_w for e in fr)
+    checks = {
+        "front_recheck_pk": {"ok": bool(all(free)), "n_front": len(fr), "n_flutter_free": int(sum(free)),
+                             "independent_speeds_mps": [None if not np.isfinite(v) else v for v in indep],
+                             "fixed_basis_speeds_mps": [e.flutter_speed_mps for e in fr]},
+        "front_non_dominated": {"ok": bool(np.all(non_dominated(F)))},
+        "gradient_on_front": _near_front(grad, fr, F),
+    }
+    rows = []
+
+    def row(q, fn):
+        rows.append({"quantity": q, "baseline": fn(base, v_base), "chosen": fn(chosen, indep[ic]),
+                     "slsqp": fn(grad.evaluation, v_grad)})
+
+    row("added mass [kg]", lambda e, v: e.added_mass_kg)
+    row("drag [N]", lambda e, v: e.drag_n)
+    row("power [W]", lambda e, v: e.power_w)
+    row("V_f fixed basis [m/s]", lambda e, v: e.flutter_speed_mps if e.flutter_found else None)
+    row("V_f p-k check [m/s]", lambda e, v: None if not np.isfinite(v) else v)
+    row("V_f certified [m/s]", lambda e, v: "not certified")
+    return OptimisationResult(base, grad, front, chosen, rows, checks, t)
+
+
+def _near_front(grad, fr, F, rtol: float = 0.01) -> dict:
+    """SLSQP optimum vs the GA front: power within ``rtol`` of the front's best, not dominated by
+    any front design by more than ``rtol`` of the front's objective ranges."""
+    g = grad.evaluation
+    p_front = min(e.power_w for e in fr)
+    span = np.maximum(F.max(axis=0) - F.min(axis=0), 1e-12 * np.maximum(1.0, np.abs(F).max(axis=0)))
+    gp = np.array([g.added_mass_kg, g.drag_increment_n])
+    excess = np.min(np.max((F - gp) / span, axis=1))  # < -rtol: some front design dominates clearly
+    ok = bool(grad.success and abs(g.power_w - p_front) <= rtol * p_front and excess >= -rtol)
+    return {"ok": ok, "slsqp_power_w": g.power_w, "front_min_power_w": p_front,
+            "power_difference_percent": 100 * (g.power_w / p_front - 1), "dominance_excess": float(excess)}
+
+
+def _csv(path, evals, names):
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(names + ["added_mass_kg", "cg_shift_m", "drag_n", "drag_increment_n", "power_w",
+                            "flutter_speed_mps", "feasible"])
+        for e in evals:
+            w.writerow([f"{v:.10g}" for v in e.x] + [f"{e.added_mass_kg:.10g}", f"{e.cg_shift_m:.10g}",
+                       f"{e.drag_n:.10g}", f"{e.drag_increment_n:.10g}", f"{e.power_w:.10g}",
+                       f"{e.flutter_speed_mps:.10g}", int(e.feasible)])
+
+
+def write_optimisation_report(res: OptimisationResult, spec, out_dir) -> dict:
+    """Write the JSON report, CSV tables and the two figures into ``out_dir``.
+
+    Parameters
+    ----------
+    res : OptimisationResult
+    spec : OptimisationSpec
+    out_dir : str or Path
+
+    Returns
+    -------
+    dict
+        Paths written (``report``, ``csv``, ``png``).
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    names = spec.design.names
+    payload = {"source": spec.source, "design": spec.design.to_dict(), "variables": names,
+               "speed_required_mps": spec.problem.v_req, **res.to_dict()}
+    from mulft.serialize import json_float  # noqa: F401  (JSON-safe floats below)
+
+    def clean(o):
+        if isinstance(o, dict):
+            return {k: clean(v) for k, v in o.items()}
+        if isinstance(o, (list, tuple)):
+            return [clean(v) for v in o]
+        if isinstance(o, (np.floating, float)):
+            return None if not np.isfinite(o) else float(o)
+        if isinstance(o, np.integer):
+            return int(o)
+        if isinstance(o, np.bool_):
+            return bool(o)
+        return o
+
+    (out / "optimisation.json").write_text(json.dumps(clean(payload), indent=2))
+    _csv(out / "designs.csv", res.front.evaluations, names)
+    _csv(out / "front.csv", [res.front.evaluations[i] for i in res.front.front], names)
+    cr, p0 = spec.problem.cruise, spec.problem.baseline_cruise
+
+    def power_of(dm, dd):  # P = V_c0 (m/m0)^1/2 (D0 + dD), exact for this cruise model
+        return cr.speed0_mps * np.sqrt((cr.mass0_kg + dm) / cr.mass0_kg) * (p0["drag_n"] + dd)
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    res.front.plot(ax)
+    ax.set_title("all designs evaluated by NSGA-II")
+    fig.savefig(out / "designs.png", dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    res.front.plot(ax, power_contours=power_of, chosen=res.chosen, gradient_optimum=res.gradient.evaluation)
+    ax.set_title("Pareto front, cruise power contours")
+    fig.savefig(out / "power.png", dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    return {"report": str(out / "optimisation.json"), "csv": [str(out / "designs.csv"), str(out / "front.csv")],
+            "png": [str(out / "designs.png"), str(out / "power.png")]}
