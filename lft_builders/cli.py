@@ -369,6 +369,12 @@ def _cmd_study(args) -> int:
     return 0
 
 
+def _cmd_optimise(args) -> int:
+    from lft_builders.design.cli import run_cli
+
+    return run_cli(args, _emit)
+
+
 def _cmd_demo(args) -> int:
     from lft_builders.study.demo import run_demo
 
@@ -429,7 +435,7 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("file", help="optimisation file (TOML), e.g. examples/hale_flutter.toml")
     o.add_argument("--out", required=True, help="output directory")
     common(o)
-    o.set_defaults(func=lambda a: __import__("lft_builders.design.cli", fromlist=["x"]).run_cli(a, _emit))
+    o.set_defaults(func=_cmd_optimise)
 
     d = sub.add_parser("demo", help="run the embedded default job (typical-section robust flutter)")
     common(d)
