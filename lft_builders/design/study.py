@@ -88,11 +88,11 @@ class OptimisationResult:
                 "checks": self.checks, "timings_s": self.timings_s, "robust": self.robust, "ok": self.ok}
 
     def summary(self) -> str:
-        lines = [f"{'':<22}{'baseline':>12}{'chosen (GA)':>14}{'SLSQP':>12}"]
+        lines = [f"{'':<22}{'baseline':>15}{'chosen (GA)':>15}{'SLSQP':>15}"]
         for row in self.table:
             lines.append(f"{row['quantity']:<22}" + "".join(
                 f"{('-' if row[k] is None else format(row[k], '.4g')) if not isinstance(row[k], str) else row[k]:>{w}}"
-                for k, w in (("baseline", 12), ("chosen", 14), ("slsqp", 12))))
+                for k, w in (("baseline", 15), ("chosen", 15), ("slsqp", 15))))
         lines.append("checks: " + ", ".join(f"{k} {'ok' if v['ok'] else 'FAILED'}" for k, v in self.checks.items()))
         return "\n".join(lines)
 
