@@ -14,7 +14,6 @@ Layout (see ``examples/hale_flutter.toml``)::
     [cruise]        the CruiseModel fields, and x_cg0_m
     [optimise]      population, generations, seed, slsqp_maxiter, slsqp_starts
     [recheck]       n_modes, n_speeds, n_strips (the independent p-k re-check)
-    [robust]        stiffness_percent, mass_percent, enabled (the mu-certified flutter speed)
 
 Examples
 --------
@@ -48,7 +47,6 @@ _FLUTTER = ("rho_kgm3", "speed_required_mps", "speed_margin", "speed_max_mps", "
             "theodorsen", "damping_g")
 _OPT = {"population": 40, "generations": 25, "seed": 1, "slsqp_maxiter": 60, "slsqp_starts": 6}
 _RECHECK = {"n_modes": 6, "n_speeds": 25, "n_strips": 40}
-_ROBUST = {"enabled": False, "stiffness_percent": 5.0, "mass_percent": 5.0}
 
 
 @dataclass
@@ -59,7 +57,7 @@ class OptimisationSpec:
     ----------
     design : BeamDesign
     problem : DesignProblem
-    optimise, recheck, robust : dict
+    optimise, recheck : dict
         Settings (defaults filled in).
     source : str
         File name (or ``"<dict>"``).
@@ -70,7 +68,6 @@ class OptimisationSpec:
     problem: DesignProblem
     optimise: dict
     recheck: dict
-    robust: dict
     source: str = "<dict>"
     raw: dict = field(default_factory=dict, repr=False)
 
@@ -119,8 +116,7 @@ def parse_optimisation(data: dict, source: str = "<dict>") -> OptimisationSpec:
         Missing or unknown keys, wrong types or values (the message names the file and the key).
     """
     src = source
-    _known(data, ("wing", "motor", "ply", "design", "flutter", "cruise", "optimise", "recheck", "robust",
-                  "title"), "top level", src)
+    _known(data, ("wing", "motor", "ply", "design", "flutter", "cruise", "optimise", "recheck", "title"), "top level", src)
     w = _table(data, "wing", src)
     _known(w, _PLANFORM + _WING, "wing", src)
     try:
@@ -178,8 +174,7 @@ def parse_optimisation(data: dict, source: str = "<dict>") -> OptimisationSpec:
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{src}: [flutter]/[cruise]: {exc}") from None
     return OptimisationSpec(design, problem, _settings(_table(data, "optimise", src, False), _OPT, "optimise", src),
-                            _settings(_table(data, "recheck", src, False), _RECHECK, "recheck", src),
-                            _settings(_table(data, "robust", src, False), _ROBUST, "robust", src), src, data)
+                            _settings(_table(data, "recheck", src, False), _RECHECK, "recheck", src), src, data)
 
 
 def load_optimisation(path) -> OptimisationSpec:

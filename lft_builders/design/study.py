@@ -160,7 +160,10 @@ def run_optimisation(spec, *, progress: bool = False) -> OptimisationResult:
     row("V_f fixed basis [m/s]", lambda e, v: e.flutter_speed_mps if e.flutter_found else None)
     row("V_f p-k check [m/s]", lambda e, v: None if not np.isfinite(v) else v)
     row("V_f certified [m/s]", lambda e, v: "not certified")
-    return OptimisationResult(base, grad, front, chosen, rows, checks, t)
+    robust = {"certified": False,
+              "note": "no mu certificate over a stiffness / mass box is computed by this study: "
+                      "the certified flutter speed is reported as 'not certified'"}
+    return OptimisationResult(base, grad, front, chosen, rows, checks, t, robust)
 
 
 def _near_front(grad, fr, F, rtol: float = 0.01) -> dict:
