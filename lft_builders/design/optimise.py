@@ -153,6 +153,8 @@ class FrontResult:
     front : (n_front,) int ndarray
         Indices (into ``evaluations``) of the non-dominated feasible designs, sorted by added mass.
     n_generations, population : int
+    meta : dict
+        Extra information stored with the result.
     """
 
     evaluations: list

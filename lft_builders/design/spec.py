@@ -36,7 +36,8 @@ from lft_builders.design.flutter import FlutterConstraint
 from lft_builders.design.objectives import CruiseModel
 from lft_builders.design.problem import DesignProblem
 from lft_builders.design.variables import BeamDesign, DesignVariable, PlyModel
-from lft_builders.structure.beam import BeamWing, PointMass, WingPlanform
+from lft_builders.structure.beam import BeamWing
+from lft_builders.structure.planform import PointMass, WingPlanform
 
 __all__ = ["OptimisationSpec", "parse_optimisation", "load_optimisation"]
 

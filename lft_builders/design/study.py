@@ -11,7 +11,7 @@ Checks (in ``checks``):
 * every front design is re-checked by an independent p-k solve -- the design's own
   :class:`~lft_builders.structure.beam.BeamWing` (plies as mass on the elastic axis), its own modes,
   the strip-theory table of :func:`lft_builders.aero.theodorsen.strip_theory_gaf` and
-  :func:`lft_builders.flutter.solvers.pk_method` -- flutter-free up to the required speed;
+  :func:`lft_builders.flutter.pk.pk_method` -- flutter-free up to the required speed;
 * the front is non-dominated;
 * the SLSQP optimum lies on or near the front: its power is within 1 % of the front's lowest power
   and no front design dominates it by more than 1 % of the front's objective ranges.
@@ -52,7 +52,7 @@ def independent_flutter_speed(design, x, *, rho_kgm3: float, speed_max_mps: floa
     float
     """
     from lft_builders.aero.theodorsen import strip_theory_gaf
-    from lft_builders.flutter.solvers import pk_method
+    from lft_builders.flutter.pk import pk_method
 
     wing = design.wing_at(x)
     mm = wing.modal_model(int(n_modes))
@@ -67,7 +67,28 @@ def independent_flutter_speed(design, x, *, rho_kgm3: float, speed_max_mps: floa
 
 @dataclass
 class OptimisationResult:
-    """Everything a study produced (see the module docstring)."""
+    """Everything a study produced (see the module docstring).
+
+    Attributes
+    ----------
+    baseline : DesignEvaluation
+        The baseline design.
+    gradient : GradientResult
+        The SLSQP optimum.
+    front : FrontResult
+        All NSGA-II designs and their front.
+    chosen : DesignEvaluation
+        The front design of least cruise power.
+    table : list of dict
+        Chosen design versus baseline and SLSQP optimum (``quantity``, ``baseline``, ``chosen``,
+        ``slsqp``).
+    checks : dict
+        The checks of the module docstring, each with ``ok``.
+    timings_s : dict
+        Wall-clock time per stage [s].
+    robust : dict
+        Status of the certified flutter speed.
+    """
 
     baseline: object
     gradient: object

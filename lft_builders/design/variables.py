@@ -35,7 +35,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from lft_builders.modal import ModalModel
-from lft_builders.structure.beam import BeamWing, PointMass
+from lft_builders.structure.beam import BeamWing
+from lft_builders.structure.planform import PointMass
 
 __all__ = ["PlyModel", "DesignVariable", "BeamDesign", "VARIABLE_KINDS"]
 

@@ -11,8 +11,9 @@ from lft_builders.design.optimise import mass_drag_front, minimise_power
 from lft_builders.design.problem import DesignProblem
 from lft_builders.design.spec import parse_optimisation
 from lft_builders.design.variables import BeamDesign, DesignVariable, PlyModel
-from lft_builders.flutter.solvers import pk_method
-from lft_builders.structure.beam import BeamWing, PointMass, WingPlanform, goland_wing
+from lft_builders.flutter.pk import pk_method
+from lft_builders.structure.beam import BeamWing, goland_wing
+from lft_builders.structure.planform import PointMass, WingPlanform
 from mulft.pareto import non_dominated
 
 
