@@ -235,7 +235,7 @@ def write_optimisation_report(res: OptimisationResult, spec, out_dir) -> dict:
     names = spec.design.names
     payload = {"source": spec.source, "design": spec.design.to_dict(), "variables": names,
                "speed_required_mps": spec.problem.v_req, **res.to_dict()}
-    from mulft.serialize import json_float  # noqa: F401  (JSON-safe floats below)
+    from mulft.serialize import json_float
 
     def clean(o):
         if isinstance(o, dict):
@@ -243,7 +243,7 @@ def write_optimisation_report(res: OptimisationResult, spec, out_dir) -> dict:
         if isinstance(o, (list, tuple)):
             return [clean(v) for v in o]
         if isinstance(o, (np.floating, float)):
-            return None if not np.isfinite(o) else float(o)
+            return json_float(o, inf_as=None)
         if isinstance(o, np.integer):
             return int(o)
         if isinstance(o, np.bool_):
