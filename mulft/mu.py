@@ -39,6 +39,7 @@ from mulft.bounds.certificates import check_matrix, verify_lower, verify_upper
 from mulft.bounds.lower_gain import gain_lower_bound
 from mulft.bounds.lower import exact_lower, power_iteration, real_coordinate_search
 from mulft.bounds.lower_local import local_lower_polish
+from mulft.bounds.lower_rank_one import rank_one_mu
 from mulft.bounds.scalings import blas_threads as _blas_threads
 from mulft.bounds.upper import upper_bound_stages
 from mulft.serialize import json_array
@@ -178,6 +179,9 @@ def _lower_stages(M, structure, warm, rng, restarts, deadline, target, upper=Non
     ex = exact_lower(M, structure)
     if ex is not None:
         return ex[0], ex[1], "exact", state
+    ro = rank_one_mu(M, structure)  # closed form for rank-one M (any mixed structure)
+    if ro is not None and ro[1] is not None and verify_lower(M, structure, ro[1]):
+        return 1.0 / float(np.max(structure.block_norms(ro[1]))), ro[1], "rank-one", state
     cands = []
     starts = []
     if warm and warm.get("b") is not None:

@@ -46,6 +46,7 @@ from mulft.real.intervals import certify_axis
 from mulft.real.ray_search import real_ray_search
 from mulft.stability_margin import (
     StabilityMargin,
+    balanced_states,
     delta_values,
     is_stable,
     physical_values,
@@ -115,9 +116,10 @@ def robust_stability(sys, *, omega=None, tol=1e-3, scaled=None, certify=True, ex
                                  **mu_options)
     t0 = time.perf_counter()
     plant = plant_blocks(sys)
-    a, st = plant.a, plant.structure
-    if len(st) == 0:
+    if len(plant.structure) == 0:
         raise ValueError("the model has no uncertain blocks")
+    plant = balanced_states(plant)  # scale-free eigenvalues and frequency responses
+    a, st = plant.a, plant.structure
     ev0 = np.linalg.eigvals(a)
     if not is_stable(ev0, a):
         return unstable_margin(a, st, t0)
@@ -129,17 +131,23 @@ def robust_stability(sys, *, omega=None, tol=1e-3, scaled=None, certify=True, ex
         timings["crossing"] = time.perf_counter() - t0
         cr = res.critical
         name = st.names[0]
+        lower = min(res.certified_positive, res.certified_negative)
+        note = "; ".join(res.notes)
         if cr is None:
-            return StabilityMargin(np.inf, np.inf, np.nan, {}, {}, False, True, True, res.method,
-                                   search=res, message="no crossing for any real value",
+            msg = ("no crossing" + (f" for |t| <= {lower:.6g} (certified)" if res.certified
+                                    else f" found; not certified ({note})"))
+            return StabilityMargin(lower, np.inf, np.nan, {}, {}, False, res.certified, True,
+                                   f"crossing:{res.method}", search=res, message=msg,
                                    timings=timings)
         vals = {name: float(cr.t)}
         ok, poles = verify_destabilizing(plant, vals)
         timings["total"] = time.perf_counter() - t0
-        return StabilityMargin(abs(cr.t), abs(cr.t), float(cr.omega), vals, physical_values(sys, vals),
-                               ok, res.method == "kronecker", True, f"crossing:{res.method}",
-                               poles, search=res, timings=timings,
-                               message=f"exact {cr.kind} crossing")
+        certified = bool(res.certified and ok)
+        msg = f"exact {cr.kind} crossing" + ("" if certified else f"; not certified ({note})")
+        return StabilityMargin(min(lower, abs(cr.t)), abs(cr.t), float(cr.omega), vals,
+                               physical_values(sys, vals), ok, certified, True,
+                               f"crossing:{res.method}", poles, search=res, timings=timings,
+                               message=msg)
     # --- several real blocks: ray search (upper) + certified skewed margin (lower) --------
     search, fallback_msg = None, ""
     if real:

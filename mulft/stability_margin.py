@@ -10,12 +10,14 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.linalg as sla
 
-from mulft.plant import closed_loop_a, plant_blocks
+from mulft.plant import Plant, closed_loop_a, plant_blocks
+from mulft.real.enclosures import stability_verdict
 from mulft.real.skewed import certified_skewed_margin, scaled_names
 from mulft.serialize import json_float
 
-__all__ = ["StabilityMargin", "verify_destabilizing", "is_stable", "physical_values",
+__all__ = ["StabilityMargin", "verify_destabilizing", "is_stable", "balanced_states", "physical_values",
            "delta_values", "unstable_margin", "skewed_lower"]
 
 
@@ -132,16 +134,42 @@ class StabilityMargin:
 
 
 def is_stable(ev, a):
-    """True when every eigenvalue in ``ev`` lies strictly left of the axis (relative to ``||a||``).
+    """True when ``a`` is *proven* stable (scale-free: balanced realisation, verified eigenvalue
+    discs, Lyapunov fallback; :func:`mulft.real.enclosures.stability_verdict`). Undecided counts
+    as not stable; :func:`unstable_margin` then reports "not certified" instead of margin 0.
 
     Parameters
     ----------
     ev : ndarray
-        Eigenvalues of ``a``.
+        Eigenvalues of ``a`` (kept for the call signature; the test recomputes them balanced).
     a : ndarray
-        The state matrix (sets the scale of the test).
+        The state matrix.
     """
-    return bool(np.all(ev.real < -1e-12 * max(np.linalg.norm(a, 1), 1.0)))
+    return stability_verdict(a)[0] is True
+
+
+def balanced_states(plant):
+    """The plant after an exact power-of-two state similarity balancing ``[[A, Bw], [Cz, Dzw]]``.
+
+    States only: the loop channels, hence Delta, stay as given; margins, frequencies and
+    destabilising perturbations are unchanged, frequency responses and eigenvalues become
+    independent of the state scaling.
+
+    Parameters
+    ----------
+    plant : Plant
+
+    Returns
+    -------
+    Plant
+    """
+    a, b_w, c_z, d_zw, st = plant
+    if a.shape[0] == 0 or np.iscomplexobj(a):
+        return plant
+    nx = a.shape[0]
+    _, (s, _) = sla.matrix_balance(np.block([[a, b_w], [c_z, d_zw]]), permute=False, separate=True)
+    sx = s[:nx]
+    return Plant(a * sx[None, :] / sx[:, None], b_w / sx[:, None], c_z * sx[None, :], d_zw, st)
 
 
 def verify_destabilizing(sys, values, *, rtol=1e-6):
@@ -165,7 +193,8 @@ def verify_destabilizing(sys, values, *, rtol=1e-6):
     except ValueError:
         return True, np.full(a.shape[0], np.inf + 0j)  # ill-posed: poles through infinity
     ev = np.linalg.eigvals(acl)
-    scale = max(np.linalg.norm(acl, 1), 1e-300)
+    # the size of the data, not of acl alone: a pole pair through the origin makes acl ~ 0
+    scale = max(np.linalg.norm(acl, 1), np.linalg.norm(a, 1), 1e-300)
     rel = np.abs(ev.real) / np.maximum(np.abs(ev), 1e-6 * scale)
     ok = bool(np.min(rel) <= rtol or np.any(ev.real > 0)) if ev.size else False
     return ok, ev
@@ -230,6 +259,12 @@ def unstable_margin(a, st, t0):
     """
     ev = np.linalg.eigvals(a)
     i = int(np.argmax(ev.real))
+    if stability_verdict(a)[0] is None:
+        return StabilityMargin(
+            0.0, np.inf, np.nan, {}, {}, False, False, False, "nominal", ev,
+            message="not certified: nominal stability can be neither proven nor refuted (an "
+            f"eigenvalue enclosure meets the imaginary axis; pole {ev[i]:.6g})",
+            timings={"total": time.perf_counter() - t0})
     return StabilityMargin(
         0.0, 0.0, float(abs(ev[i].imag)), {b.name: 0.0 for b in st.blocks}, {}, True, True, False,
         "nominal", ev, message="nominally unstable: margin 0 (nominal pole "

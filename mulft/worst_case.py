@@ -19,6 +19,7 @@ from mulft.real.ray_search import real_ray_search
 from mulft.real.skewed import scaled_names
 from mulft.stability_margin import (
     StabilityMargin,
+    balanced_states,
     delta_values,
     is_stable,
     physical_values,
@@ -98,7 +99,7 @@ def worst_case_margin(sys, scaled, *, omega=None, tol=1e-3, rtol=1e-2, max_bisec
     True
     """
     t0 = time.perf_counter()
-    plant = plant_blocks(sys)
+    plant = balanced_states(plant_blocks(sys))  # scale-free eigenvalues and frequency responses
     a, st = plant.a, plant.structure
     scaled = scaled_names(st, scaled)
     timings = {}

@@ -47,15 +47,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mulft.plant import Plant, as_2d, check_plant, close_blocks, plant_blocks
+from mulft.real.continuation import balance_loop
 from mulft.real.crossing_search import (
     axis_eigenvalue,
     is_transversal,
-    kronecker_candidates,
     p11_candidates,
     refine_crossing,
     scalar_closed_loop,
     t_sweep_candidates,
 )
+from mulft.real.enclosures import stability_verdict
+from mulft.real.kron_enclosure import kron_lowrank_crossings, modal_loop, zero_crossings
 from mulft.serialize import json_float
 
 __all__ = [
@@ -66,6 +68,8 @@ __all__ = [
 ]
 
 _KRON_MAX = 2500  # largest Kronecker pencil solved densely by default
+_T_MAX = 1e10  # candidates beyond are rounding artefacts (A(t) is dominated by t B C)
+_T_CAP = 1e4  # with no crossing on a side the stable range is certified up to |t| = _T_CAP
 
 
 @dataclass
@@ -124,6 +128,17 @@ class CrossingResult:
         ``"kronecker"`` (exact up to eigen-solver accuracy) or ``"p11"`` (grid + Brent search).
     n_candidates : int
         Real candidate roots before verification.
+    certified : bool
+        Nominal stability is proven and, on each side, the stable range is proven (low-rank
+        Kronecker determinant with a verified cover, :mod:`mulft.real.kron_enclosure`) up to the
+        first crossing (or to ``|t| = 1e4`` when there is none), and a direct-eigenvalue scan of
+        that range found no earlier instability. False for the ``p11`` search (not a proof).
+    certified_positive, certified_negative : float
+        Proven stable for ``-certified_negative <= t <= certified_positive``: certified lower
+        bounds on ``margin_positive`` / ``margin_negative`` (equal to them up to ``1e-6``
+        relative when ``certified``).
+    notes : list of str
+        Why a result is not certified, crossings added by the direct cross-check.
     """
 
     crossings: list = field(default_factory=list)
@@ -133,6 +148,10 @@ class CrossingResult:
     nominally_stable: bool = True
     method: str = "kronecker"
     n_candidates: int = 0
+    certified: bool = False
+    certified_positive: float = 0.0
+    certified_negative: float = 0.0
+    notes: list = field(default_factory=list)
 
     @property
     def critical(self) -> Crossing | None:
@@ -157,11 +176,15 @@ class CrossingResult:
             "nominally_stable": bool(self.nominally_stable),
             "method": self.method,
             "n_candidates": int(self.n_candidates),
+            "certified": bool(self.certified),
+            "certified_positive": json_float(self.certified_positive),
+            "certified_negative": json_float(self.certified_negative),
+            "notes": list(self.notes),
         }
 
 
 def real_crossings(a, b_w=None, c_z=None, d_zw=None, direction=None, *, method="auto", vtol=1e-6,
-                   check_crossing=True, t_range=(-2.0, 2.0)) -> CrossingResult:
+                   check_crossing=True, t_range=(-2.0, 2.0), verify=True) -> CrossingResult:
     """All real ``t`` for which ``A(t D0)`` has an eigenvalue on the imaginary axis.
 
     Parameters
@@ -186,6 +209,11 @@ def real_crossings(a, b_w=None, c_z=None, d_zw=None, direction=None, *, method="
         a crossing is missed only if a branch crosses the axis twice between two final samples
         (a stability window narrower than the ``t`` spacing, about ``(t_hi - t_lo) / 200`` before
         refinement); outside it the result rests on the frequency search alone.
+    verify : bool
+        Certify the stable range on both sides and cross-check it with direct eigenvalue solves
+        (``CrossingResult.certified``, ``certified_positive/negative``); a crossing missed by the
+        search but found by the scan is added. ``False`` skips this (searches that only need
+        verified destabilising points, e.g. the ray search).
 
     Returns
     -------
@@ -218,78 +246,182 @@ def real_crossings(a, b_w=None, c_z=None, d_zw=None, direction=None, *, method="
     if len(t_range) != 2 or not all(np.isfinite(t_range)) or t_range[0] >= t_range[1]:
         raise ValueError(f"t_range must be two finite floats (lo < hi), got {t_range}")
     return _crossings_scalar(a, b, c, d, method=method, vtol=vtol, check_crossing=check_crossing,
-                             t_range=t_range)
+                             t_range=t_range, verify=verify)
 
 
 def _crossings_scalar(a, b, c, d, *, method="auto", vtol=1e-6, check_crossing=True,
-                      t_range=(-2.0, 2.0)):
+                      t_range=(-2.0, 2.0), verify=True):
     nx, k = a.shape[0], d.shape[0]
     res = CrossingResult()
-    ev0 = np.linalg.eigvals(a) if nx else np.zeros(0)
-    scale0 = max(np.linalg.norm(a, 1), 1.0) if nx else 1.0
-    if np.any(ev0.real >= -1e-12 * scale0):
+    verdict = (stability_verdict(a)[0] if verify else not np.any(np.linalg.eigvals(a).real >= 0)) \
+        if nx else True
+    if verdict is False:
         res.nominally_stable = False
         res.margin = res.margin_positive = res.margin_negative = 0.0
+        res.certified, res.certified_positive, res.certified_negative = True, 0.0, 0.0
+    if verdict is None:
+        res.notes.append("nominal stability not proven (an eigenvalue enclosure meets the axis)")
     kron_size = nx * nx + (2 * nx * k if np.any(d) else 0)
     if method == "auto":
         method = "kronecker" if kron_size <= _KRON_MAX else "p11"
     if method not in ("kronecker", "p11"):
         raise ValueError(f"method must be 'auto', 'kronecker' or 'p11', got {method!r}")
     res.method = method
+    ab, bb, cb, db = balance_loop(a, b, c, d)
+    certify = None
     if k == 0 or nx == 0:
         cands, ncand = np.zeros(0), 0
     elif method == "kronecker":
-        cands, ncand = kronecker_candidates(a, b, c, d)
+        am, bm, cm, dm = balance_loop(*modal_loop(ab, bb, cb, db)[:4])
+        cands, certify = kron_lowrank_crossings(am, bm, cm, dm)
+        ncand = cands.size
     else:
         cands, ncand = p11_candidates(a, b, c, d)
         c2, n2 = t_sweep_candidates(a, b, c, d, *t_range)
         cands, ncand = np.concatenate([cands, c2]), ncand + n2
+    if k and nx:
+        z = zero_crossings(ab, bb, cb, db)
+        cands, ncand = np.concatenate([cands, z]), ncand + z.size
     res.n_candidates = ncand
-    found = []
-    for t in cands:
-        if t == 0 or not np.isfinite(t):
-            continue
-        t, _ = refine_crossing(a, b, c, d, float(t))
-        try:
-            acl, _ = scalar_closed_loop(a, b, c, d, t)
-        except np.linalg.LinAlgError:
-            continue
-        if not np.all(np.isfinite(acl)):
-            continue
-        _, lam, r = axis_eigenvalue(acl)
-        if r > vtol:
-            continue
-        if k and np.linalg.cond(np.eye(k) - t * d) > 1e10:
-            continue  # next to an ill-posed point (reported separately below)
-        om = abs(lam.imag)
-        big = max(np.abs(np.linalg.eigvals(acl)).max(), 1.0)
-        kind = "divergence" if om <= 1e-9 * big else "flutter"
-        found.append(Crossing(float(t), 0.0 if kind == "divergence" else float(om), complex(lam),
-                              float(r), kind))
+    found = [cr for t in cands if (cr := _verified_crossing(a, b, c, d, t, vtol)) is not None]
     # ill-posedness: det(I - t d) = 0 at t = 1/real eigenvalue of d
     if k and np.any(d):
         for mu_ in np.linalg.eigvals(d):
             if abs(mu_.imag) <= 1e-9 * abs(mu_) and abs(mu_) > 1e-12 * max(np.abs(d).max(), 1e-300):
                 found.append(Crossing(float(1 / mu_.real), np.inf, complex(np.nan, np.nan), 0.0, "illposed"))
-    found.sort(key=lambda cr: abs(cr.t))
-    uniq = []
-    for cr in found:
-        if uniq and abs(cr.t - uniq[-1].t) <= 1e-9 * abs(cr.t) and cr.kind == uniq[-1].kind:
-            continue
-        uniq.append(cr)
+    uniq = _unique_sorted(found)
     if check_crossing:
         for cr in uniq:
             if cr.kind == "illposed":
                 continue
             cr.crosses = is_transversal(a, b, c, d, cr.t, cr.eigenvalue)
     res.crossings = uniq
+    if verify and res.nominally_stable and nx and k:
+        _cross_check(a, b, c, d, res, certify, proven_stable=verdict is True, vtol=vtol)
     if res.nominally_stable:
-        pos = [cr.t for cr in uniq if cr.t > 0]
-        neg = [-cr.t for cr in uniq if cr.t < 0]
+        pos = [cr.t for cr in res.crossings if cr.t > 0]
+        neg = [-cr.t for cr in res.crossings if cr.t < 0]
         res.margin_positive = min(pos) if pos else np.inf
         res.margin_negative = min(neg) if neg else np.inf
         res.margin = min(res.margin_positive, res.margin_negative)
     return res
+
+
+def _verified_crossing(a, b, c, d, t, vtol):
+    """A Crossing at candidate ``t`` after Newton refinement, or None when not verified."""
+    k = d.shape[0]
+    if t == 0 or not np.isfinite(t) or abs(t) > _T_MAX:
+        return None
+    t, _ = refine_crossing(a, b, c, d, float(t))
+    try:
+        acl, _ = scalar_closed_loop(a, b, c, d, t)
+    except np.linalg.LinAlgError:
+        return None
+    if not np.all(np.isfinite(acl)):
+        return None
+    if k and np.linalg.cond(np.eye(k) - t * d) > 1e10:
+        return None  # next to an ill-posed point (reported separately)
+    # scale of the problem at t: an eigenvalue that is tiny against it sits at the origin
+    scale = np.linalg.norm(a, 1) + np.linalg.norm(acl - a, 1)
+    _, lam, r = axis_eigenvalue(acl, scale)
+    if r > vtol:
+        return None
+    om = abs(lam.imag)
+    big = max(np.abs(np.linalg.eigvals(acl)).max(), 1e-6 * scale, 1e-300)
+    kind = "divergence" if om <= 1e-9 * big else "flutter"
+    return Crossing(float(t), 0.0 if kind == "divergence" else float(om), complex(lam), float(r), kind)
+
+
+def _unique_sorted(found):
+    found = sorted(found, key=lambda cr: abs(cr.t))
+    uniq = []
+    for cr in found:
+        if any(abs(cr.t - u.t) <= 1e-9 * abs(cr.t) and cr.kind == u.kind for u in uniq):
+            continue
+        uniq.append(cr)
+    return uniq
+
+
+def _cross_check(a, b, c, d, res, certify, *, proven_stable, vtol, cap=_T_CAP, n_scan=40):
+    """Certify the stable range on both sides and cross-check it with the direct model.
+
+    ``certify`` (Kronecker route) proves ``det K(t) != 0`` from 0 to just before the first
+    crossing on each side (or to ``cap``); the direct eigenvalues are also scanned on that
+    range. A scan point found unstable means a missed crossing: its onset is bisected and added
+    (verified), and the side is not certified.
+    """
+    ok_all = proven_stable
+    ends, covers = {}, {}
+    for sgn in (1.0, -1.0):
+        first = [cr.t for cr in res.crossings if sgn * cr.t > 0]
+        end = min(first, key=abs) if first else sgn * cap
+        end = sgn * min(abs(end), cap)  # beyond |t| = cap nothing is claimed
+        onset = _scan_unstable(a, b, c, d, end, n_scan)
+        if onset is not None:
+            cr = _bisect_onset(a, b, c, d, onset, vtol)
+            if cr is not None and abs(cr.t) < abs(end) * (1 - 1e-6):
+                res.crossings = _unique_sorted(res.crossings + [cr])
+                res.notes.append(f"the direct scan found a crossing at t = {cr.t:.9g} that the "
+                                 f"{res.method} search had missed")
+                end = cr.t
+                ok_all = False
+        ends[sgn] = end
+    # the symmetric margin needs each side only up to the smaller first crossing
+    need = min(abs(ends[1.0]), abs(ends[-1.0]))
+    for sgn in (1.0, -1.0):
+        covers[sgn] = (certify(sgn * min(abs(ends[sgn]), need)) if certify is not None
+                       and proven_stable else 0.0)
+    res.certified_positive, res.certified_negative = abs(covers[1.0]), abs(covers[-1.0])
+    for sgn in (1.0, -1.0):
+        if abs(covers[sgn]) < need * (1 - 1e-6):
+            ok_all = False
+            if certify is not None:
+                res.notes.append(f"stable range certified only up to t = {covers[sgn]:.9g} "
+                                 f"(first crossing at {ends[sgn]:.9g})")
+    res.certified = bool(ok_all and certify is not None)
+    if certify is None:
+        res.notes.append(f"the {res.method} search is not a proof: margin not certified")
+
+
+def _n_rhp(acl):
+    ev = np.linalg.eigvals(acl)
+    return int(np.sum(ev.real > 0)), ev
+
+
+def _scan_unstable(a, b, c, d, end, n):
+    """First sample ``t`` between 0 and ``end`` (excluded) where ``A(t)`` is unstable, else None."""
+    ts = end * np.unique(np.concatenate([np.linspace(0, 1, n + 1)[1:-1],
+                                         np.geomspace(1e-4, 1, n // 2)[:-1], [1 - 1e-5]]))
+    for t in ts:
+        try:
+            acl, _ = scalar_closed_loop(a, b, c, d, t)
+        except np.linalg.LinAlgError:
+            continue
+        if np.all(np.isfinite(acl)) and _n_rhp(acl)[0] > 0:
+            return t
+    return None
+
+
+def _bisect_onset(a, b, c, d, t_bad, vtol):
+    lo, hi = 0.0, float(t_bad)
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        try:
+            n_mid = _n_rhp(scalar_closed_loop(a, b, c, d, mid)[0])[0]
+        except np.linalg.LinAlgError:
+            break
+        lo, hi = (lo, mid) if n_mid > 0 else (mid, hi)
+        if abs(hi - lo) <= 1e-13 * abs(hi):
+            break
+    cr = _verified_crossing(a, b, c, d, hi, max(vtol, 1e-4))
+    if cr is None:
+        acl = scalar_closed_loop(a, b, c, d, hi)[0]
+        ev = np.linalg.eigvals(acl)
+        lam = ev[int(np.argmax(ev.real))]
+        cr = Crossing(float(hi), float(abs(lam.imag)), complex(lam), float(abs(lam.real) / max(abs(lam), 1e-300)),
+                      "flutter" if abs(lam.imag) > 1e-9 * max(abs(lam), 1e-300) else "divergence")
+    cr.crosses = True
+    return cr
 
 
 def parameter_crossings(sys, block: str | None = None, *, fixed=None, method="auto",

@@ -33,16 +33,20 @@ def scalar_closed_loop(a, b, c, d, t):
     return a + t * (b @ np.linalg.solve(lhs, c)), lhs
 
 
-def axis_eigenvalue(acl):
+def axis_eigenvalue(acl, scale=None):
     """Eigenvalues of ``acl``, the one nearest the imaginary axis and its relative distance.
 
     Parameters
     ----------
     acl : ndarray
         A closed-loop state matrix.
+    scale : float, optional
+        Size of the problem for the relative distance ``|Re| / max(|lambda|, 1e-6 scale)``
+        (default ``||acl||_1``; pass the size of the data when ``acl`` itself nearly vanishes,
+        e.g. a pole pair through the origin).
     """
     ev = np.linalg.eigvals(acl)
-    scale = max(np.linalg.norm(acl, 1), 1e-300)
+    scale = max(np.linalg.norm(acl, 1) if scale is None else scale, 1e-300)
     rel = np.abs(ev.real) / np.maximum(np.abs(ev), 1e-6 * scale)
     i = int(np.argmin(rel))
     return ev, ev[i], float(rel[i])

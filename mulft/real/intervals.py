@@ -13,8 +13,10 @@ imaginary-axis eigenvalues of the Hamiltonian matrix (KYP)
 
 so between two consecutive such frequencies the sign of ``Phi`` cannot change: if ``Phi(w0) < 0``
 the whole interval around ``w0`` is certified (**Hamiltonian test**; no Lipschitz constant).
-Imaginary eigenvalues are detected with a loose relative tolerance (extra points only shorten
-intervals, which is safe), and every interval is also checked at a few sample frequencies.
+The eigenvalues of H are enclosed in verified discs (:mod:`mulft.real.enclosures`); an interval
+ends at the edge of the nearest disc that meets the axis (a loose relative tolerance is the
+fallback when no enclosure exists), and every interval is also checked at a few sample
+frequencies.
 
 :func:`certify_axis` covers ``[0, inf]`` with such intervals, re-using the certificates of a sweep
 and evaluating mu in the remaining gaps; it returns the certified level ``beta`` (a certified
@@ -28,6 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mulft.plant import plant_freqresp
+from mulft.real.enclosures import eig_enclosure
 from mulft.serialize import json_float
 
 __all__ = ["CertifiedInterval", "AxisCertificate", "hamiltonian_crossings", "certify_interval",
@@ -139,14 +142,19 @@ def negative_definite_pencil(x, d):
     return bool(lam < 0), float(lam)
 
 
-def hamiltonian_crossings(a, b_w, c_z, d_zw, dd, g, beta, *, rtol=1e-6, floor=1e-3) -> np.ndarray:
+def hamiltonian_crossings(a, b_w, c_z, d_zw, dd, g, beta, *, rtol=1e-6, floor=1e-3,
+                          return_discs=False) -> np.ndarray:
     """Frequencies ``w >= 0`` (rad/s) where ``det Phi(w) = 0`` for fixed ``(D_r, D_c), G, beta``.
 
     ``dd`` is ``(D_r, D_c)`` (``D_r`` is ``nw x nw``, ``D_c`` is ``nz x nz``; both the same ``D``
     for square structures) and ``G`` is ``nw x nz``, as in :class:`mulft.MuResult`.
-    An eigenvalue ``ev`` of H counts as imaginary when ``|Re ev| <= rtol max(|ev|, floor ||H||_1)``
-    (generous: an extra frequency only shortens an interval). Raises ValueError when
-    ``R = Phi(inf)`` is singular (then perturb ``beta``).
+    The eigenvalues of H are enclosed in verified discs (:func:`mulft.real.enclosures.eig_enclosure`);
+    a disc that meets the imaginary axis (or whose centre satisfies
+    ``|Re ev| <= rtol max(|ev|, floor ||H||_1)``) contributes both ends ``Im c -+ r`` of its
+    height, so an interval ending there stops at the enclosure's edge. When no enclosure is
+    available (defective eigenvalues) only the relative tolerance is used. Extra frequencies only
+    shorten intervals (safe). Raises ValueError when ``R = Phi(inf)`` is singular (then perturb
+    ``beta``).
 
     Parameters
     ----------
@@ -160,6 +168,10 @@ def hamiltonian_crossings(a, b_w, c_z, d_zw, dd, g, beta, *, rtol=1e-6, floor=1e
         The level.
     rtol : float
         Relative tolerance of the imaginary-axis test.
+    return_discs : bool
+        Return an array of shape ``(m, 2)`` instead: the frequency range ``[lo, hi]`` (rad/s,
+        clipped at 0) covered by each enclosure that meets the axis (``lo == hi`` for points
+        found by the tolerance only).
     floor : float
         Floor of the scale of that test, relative to ``||H||_1``.
     """
@@ -201,12 +213,24 @@ def hamiltonian_crossings(a, b_w, c_z, d_zw, dd, g, beta, *, rtol=1e-6, floor=1e
         [a - bb @ ri @ s.conj().T, -bb @ ri @ bb.conj().T],
         [-q + s @ ri @ s.conj().T, -a.conj().T + s @ ri @ bb.conj().T],
     ])
-    ev = np.linalg.eigvals(h)
     scale = max(np.linalg.norm(h, 1), 1e-300)
+    cen, rad = eig_enclosure(h)
+    if np.all(np.isfinite(rad)):
+        # verified: every eigenvalue lies in a disc (cen, rad); a disc that meets the axis is a
+        # possible crossing over its whole height, so both of its ends are returned (the
+        # interval around a sample point then stops at the disc's edge, not at its centre)
+        hit = np.abs(cen.real) <= np.maximum(rad, rtol * np.maximum(np.abs(cen), floor * scale))
+        lo, hi = cen[hit].imag - rad[hit], cen[hit].imag + rad[hit]
+        keep = hi >= 0  # s = j w; negative w belong to Phi(-w), a different problem
+        discs = np.column_stack([np.maximum(lo[keep], 0.0), hi[keep]])
+        if return_discs:
+            return discs
+        return np.unique(discs.ravel())
+    ev = cen  # no enclosure (defective / clustered eigenvalues): relative tolerance only
     on_axis = np.abs(ev.real) <= rtol * np.maximum(np.abs(ev), floor * scale)
     w = ev[on_axis].imag  # s = j w; negative w belong to Phi(-w), a different problem
-    w = np.abs(w[w > -rtol * scale])
-    return np.unique(w)
+    w = np.unique(np.abs(w[w > -rtol * scale]))
+    return np.column_stack([w, w]) if return_discs else w
 
 
 def _interval_at(plant, m0, w0, d, g, level, omega_scale):
@@ -216,11 +240,13 @@ def _interval_at(plant, m0, w0, d, g, level, omega_scale):
     if not ok:
         return None
     try:
-        ws = hamiltonian_crossings(a, b_w, c_z, d_zw, d, g, level)
+        discs = hamiltonian_crossings(a, b_w, c_z, d_zw, d, g, level, return_discs=True)
     except ValueError:
         return None
-    below = ws[ws < w0 * (1 - 1e-12)]
-    above = ws[ws > w0 * (1 + 1e-12) + 1e-300]
+    if np.any((discs[:, 0] < w0 * (1 + 1e-12)) & (discs[:, 1] > w0 * (1 - 1e-12))):
+        return None  # an enclosure covers w0 itself: a crossing may sit arbitrarily close
+    below = discs[:, 1][discs[:, 1] < w0 * (1 - 1e-12)]
+    above = discs[:, 0][discs[:, 0] > w0 * (1 + 1e-12) + 1e-300]
     lo = float(below.max()) if below.size else 0.0
     hi = float(above.min()) if above.size else np.inf
     if not np.isfinite(hi):

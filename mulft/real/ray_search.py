@@ -166,12 +166,12 @@ def real_ray_search(sys, *, scaled=None, starts=None, n_random=8, max_corners=64
         except ValueError:
             return 0.0, None
         ev = np.linalg.eigvals(a2)
-        if np.any(ev.real >= -1e-12 * max(np.linalg.norm(a2, 1), 1.0)):
+        if np.any(ev.real >= 0):  # scale-free sign test (no absolute threshold)
             return 0.0, Crossing(0.0, float(np.abs(ev[np.argmax(ev.real)].imag)),
                                  complex(ev[np.argmax(ev.real)]), 0.0, "fixed_unstable")
         d0 = st2.delta(dict(zip(scaled, u / un)))
         n_evals += 1
-        res = real_crossings(a2, b2, c2, d2, d0, method=method, check_crossing=False)
+        res = real_crossings(a2, b2, c2, d2, d0, method=method, check_crossing=False, verify=False)
         cr = res.first("both")  # t of either sign: the rays +u and -u in one solve
         if cr is None:
             return np.inf, None

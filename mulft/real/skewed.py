@@ -50,6 +50,7 @@ import numpy as np
 
 from mulft.plant import default_frequency_grid, plant_blocks, plant_freqresp
 from mulft.real.dg_feasibility import DGFeasibility, structured_balance
+from mulft.real.enclosures import balance
 from mulft.real.intervals import AxisCertificate, certify_interval, first_gap, gap_probe, guarded_intervals
 from mulft.real.recenter import recenter_plant, skewed_interval
 from mulft.serialize import json_float
@@ -207,8 +208,9 @@ class SkewedCertificate:
 
 
 def _stable(a):
-    ev = np.linalg.eigvals(a)
-    return bool(np.all(ev.real < -1e-12 * max(np.linalg.norm(a, 1), 1.0)))
+    ab = balance(a)[0]  # scale-free: the threshold is relative to the balanced realisation
+    ev = np.linalg.eigvals(ab)
+    return bool(np.all(ev.real < -1e-12 * max(np.linalg.norm(ab, 1), 1e-300)))
 
 
 def scaled_names(st, scaled, *, real_scalar=False):
