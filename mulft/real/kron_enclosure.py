@@ -45,7 +45,15 @@ _U = np.finfo(float).eps / 2
 
 
 def lowrank_size(nx: int, k: int) -> int:
-    """Size ``p = 2 k nx`` of the small eigenproblem (and ``N`` of ``K0`` is ``nx^2 + 2 k nx``)."""
+    """Size ``p = 2 k nx`` of the small eigenproblem (``K0`` has size ``nx^2 + 2 k nx``).
+
+    Parameters
+    ----------
+    nx : int
+        Number of states.
+    k : int
+        Number of loop channels (repetition of the scalar).
+    """
     return 2 * k * nx
 
 
