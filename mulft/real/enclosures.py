@@ -4,8 +4,8 @@
 ``M`` (a-posteriori Bauer-Fike / Gershgorin bound): with computed eigenpairs ``M X ~ X Lambda``
 and ``Y ~ X^-1``, ``spec M = spec(Lambda + X^-1 R)``, ``R = M X - X Lambda``, and
 ``X^-1 = (Y X)^-1 Y``; when ``rho = ||I - Y X||_inf < 1`` the Gershgorin discs of
-``Lambda + X^-1 R`` are centred at ``lambda_i`` with radii bounded by the row sums of
-``|Y| |R|`` plus ``rho / (1 - rho)`` times their maximum. Rounding in forming ``R`` and
+``Lambda + X^-1 R`` are centred at ``lambda_i`` with radii bounded by ``r + |E| (I - |E|)^-1 r``,
+``r`` the row sums of ``|Y| |R|``, ``E = I - Y X`` (Neumann series, row by row). Rounding in forming ``R`` and
 ``I - Y X`` is covered by the a-priori bounds ``|fl(AB) - AB| <= gamma_n |A| |B|``,
 ``gamma_n = n u / (1 - n u)`` (Higham, *Accuracy and Stability of Numerical Algorithms*, 2002,
 Sec. 3.5), inflated for complex arithmetic; see Rump, "Verification methods: rigorous results
@@ -88,7 +88,20 @@ def eig_enclosure(m, data_err=None):
     rho = float(e.sum(axis=1).max() * (1 + g))
     if not np.isfinite(rho) or rho >= 0.5:
         return lam, inf
-    rad = rows + rho / (1 - rho) * rows.max()
+    # |X^-1 R| <= (I + |F|) |Y R| with |F| <= |E| (I - |E|)^-1 (Neumann series, row-local: an
+    # ill-conditioned eigenvector only widens the discs it is coupled to through E = I - Y X)
+    # z* = (I - |E|)^-1 rows by the monotone iteration z_{j+1} = rows + e z_j (z_j <= z*), plus
+    # the remainder ||z* - z_j||_inf <= rho^(j+1) ||rows||_inf / (1 - rho)
+    z, j = rows.copy(), 0
+    while j < 80:
+        j += 1
+        z_new = rows + e @ z
+        done = np.all(z_new <= z * (1 + 1e-14))
+        z = z_new
+        if done:
+            break
+    z = z * (1 + 4 * g) + rho ** (j + 1) / (1 - rho) * rows.max()
+    rad = rows + e @ z
     return lam, rad * (1 + 4 * g)
 
 
