@@ -2,8 +2,15 @@
 
 Run::
 
+    python benchmarks/bench_skewed.py --table [--max-time 120]
     python benchmarks/bench_skewed.py [--fuel 2000] [--damping-lower 0.0] [--max-time 120]
                                       [--single] [--profile] [--json]
+
+``--table`` prints, per Table-3 row of ``examples/heavy_store.toml`` (2000 and 1000 lb, lowest and
+highest), the certified bound, the reached (verified destabilising) value, their gap, the D-G
+feasibility solves and the time, before (full D-G scalings on the 32x repeated Mach block,
+smoothed descent; stopped at ``--max-time``) and after (scalar D-G scalings on the Mach block on
+short chained pieces, dense barrier with early exit; the study's setting).
 
 Builds the robust-row LFT of ``examples/heavy_store.toml`` (per-tank fuel 2000 lb, fuel +-200 lb,
 structural damping g in [damping-lower, 0.03], stiffness +-10 %, sea level, Mach LFT over
@@ -14,12 +21,11 @@ Mach to the searched value (``--single``: one piece only, the previous behaviour
 pinned to one thread. ``--profile`` prints the top of a cProfile of the certificate.
 
 It also prints the physics that decides how hard the certificate is: the least-damped closed-loop
-pole over the box corners at the start Mach. With the study's ``g = 0`` corner the surrogate's
-pylon-tank yaw mode (about 42.6 rad/s at 2000 lb) has a real part of about -1.8e-4 1/s at every
-Mach number (its aerodynamic damping nearly cancels; ``g < 0`` would flutter it), so real mu over
-the structural blocks alone is 0.99948 there and a D-G certificate must resolve ``mu < 1`` to
-about 5e-4 at those frequencies. ``--damping-lower 0.005`` (``g`` from 0.005, the model's own
-``g = 0`` as nominal) removes that near-neutral mode and shows the cost of the certificate itself.
+pole over the box corners at the start Mach. Without structural damping in the pylon joints the
+surrogate's pylon-tank yaw mode sat at Re ~ -1.8e-4 1/s at the g = 0 corner at every Mach (real
+mu 0.99948 over the structural blocks); with the surrogate's pylon-joint damping (g = 0.02) the
+least-damped corner pole at Mach 0.4 is about -0.13 1/s. ``--damping-lower 0.005`` shifts the
+study's damping range up as before.
 """
 
 from __future__ import annotations
@@ -80,6 +86,48 @@ def least_damped(sys, mach_delta):
     return best
 
 
+def _solves(res) -> int:
+    return int(sum(int(e.get("n_sdp", 0) or 0) + int(e.get("n_solves", 0) or 0) for e in res.mu if isinstance(e, dict)))
+
+
+def table(max_time: float, variants=("before", "after"), max_pieces: int = 12):
+    """Per Table-3 row: certified bound, reached value, gap, D-G solves, time (both variants)."""
+    from lft_builders.robust.margin import robust_flutter_margin
+    from lft_builders.study.fuel_pieces import lowest_certificate_options
+    from lft_builders.study.parts import _structural
+    from lft_builders.study.runner import StudyContext
+    from lft_builders.study.spec import load_study
+
+    spec = load_study("examples/heavy_store.toml")
+    ctx = StudyContext(spec)
+    rows = []
+    for fuel in spec.robust.fuel_lb:
+        case = ctx.case(fuel)
+        structural, _ = _structural(ctx, case, fuel)
+        flt = ctx.mach_lft(case, structural)
+        start = ctx.mach_range(case)[0]
+        for side in ("lowest", "highest"):
+            for var in variants:
+                opts = lowest_certificate_options(flt, max_pieces) if var == "after" else {}
+                if side == "lowest":
+                    opts["max_time"] = max_time
+                t = time.perf_counter()
+                r = robust_flutter_margin(flt, side=side, start=start, certify=True, xtol=0.75,
+                                          max_evals=spec.robust.max_evals, mu_options=opts)
+                dt = time.perf_counter() - t
+                reached = r.point.value if r.point is not None else float("nan")
+                bound = r.lower_bound if side == "lowest" else r.upper_bound
+                bound = bound if r.certified else float("nan")
+                gap = abs(reached / bound - 1) * 100 if r.certified else float("nan")
+                rows.append({"fuel_lb": fuel, "side": side, "variant": var, "certified": r.certified,
+                             "bound": bound, "reached": reached, "gap_percent": gap,
+                             "dg_solves": _solves(r), "time_s": dt, "message": r.message})
+                print(f"{fuel:6.0f} lb {side:8s} {var:6s} certified={str(r.certified):5s} bound {bound:.4f} "
+                      f"reached {reached:.4f} gap {gap:.2f} % D-G solves {_solves(r):4d} "
+                      f"time {dt:6.1f} s  {r.message[:90]}", flush=True)
+    return rows
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--fuel", type=float, default=2000.0, help="fuel per tank (lb)")
@@ -88,7 +136,18 @@ def main(argv=None):
     ap.add_argument("--single", action="store_true", help="one piece (no chain)")
     ap.add_argument("--profile", action="store_true")
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--table", action="store_true", help="per Table-3 row, before/after")
+    ap.add_argument("--pieces", type=int, default=12, help="with --table: Mach pieces per lowest end")
+    ap.add_argument("--variants", default="before,after", help="with --table: before, after or both")
     args = ap.parse_args(argv)
+    if args.table:
+        from lft_builders.study.runner import blas_thread_limit
+
+        with blas_thread_limit(1):
+            rows = table(args.max_time, tuple(args.variants.split(",")), args.pieces)
+        if args.json:
+            print(json.dumps(rows, indent=1))
+        return rows
 
     from lft_builders.study.blas import blas_thread_limit
     from mulft.real.skewed import certified_skewed_margin

@@ -367,6 +367,14 @@ def _mu(M, structure, tol, warm_start, upper, lower, lmi, max_time, rng, restart
         M, structure, lmi=(lmi and upper), warm=warm, deadline=deadline, lower=lo, tol=tol,
         solver=solver, descent=None if upper else False,
     )
+    if warm and ub["beta"] > (1 + tol) * lo:
+        # a warm start may only tighten: when it did not converge, the fresh start runs too and
+        # the better bound is kept (so a sweep's bounds do not depend on how its grid is chunked)
+        fresh = upper_bound_stages(M, structure, lmi=(lmi and upper), warm=None, deadline=deadline,
+                                   lower=lo, tol=tol, solver=solver, descent=None if upper else False)
+        if fresh["beta"] < ub["beta"]:
+            fresh["timings"] = {k: v + ub["timings"].get(k, 0.0) for k, v in fresh["timings"].items()}
+            ub = fresh
     timings.update(ub["timings"])
     if ub["status"] != "ok":
         status = ub["status"]

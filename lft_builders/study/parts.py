@@ -83,6 +83,7 @@ class RobustRow:
                 "mach_lower_bound": _f(r.lower_bound),
                 "mach_upper_bound": _f(r.upper_bound),
                 "certified": bool(r.certified),
+                **certified_cells(r),
                 "p_method_scan_mach": None if r.p_method is None else _f(r.p_method.value),
                 "p_method_agrees": bool(r.p_method_agrees),
                 "p_method_mach": self.p_method.get(side, {}).get("mach"),
@@ -120,7 +121,29 @@ class RobustRow:
         }
 
 
-def p_method_mach(ctx, case, structural, values, altitude_m=None):
+def certified_cells(r) -> dict:
+    """Certified bound, reached (verified destabilising) value and their gap in % of one end.
+
+    Parameters
+    ----------
+    r : RobustFlutterMargin
+        One end of a robust row.
+
+    Returns
+    -------
+    dict
+        ``mach_certified_bound`` (None when not certified), ``mach_reached``,
+        ``certified_gap_percent``.
+    """
+    reached = r.point.value if r.point is not None else None
+    bound = None
+    if r.certified:
+        bound = r.lower_bound if r.side == "lowest" else r.upper_bound
+    gap = None if bound is None or not reached else 100 * abs(reached / bound - 1)
+    return {"mach_certified_bound": _f(bound), "mach_reached": _f(reached), "certified_gap_percent": _f(gap)}
+
+
+def p_method_mach(ctx, case, structural, values, altitude_m=None, base=None):
     """Match-point flutter Mach by the p-method (Mach sweep) with perturbed structural values.
 
     Parameters
@@ -135,16 +158,20 @@ def p_method_mach(ctx, case, structural, values, altitude_m=None):
         Name -> physical value of the parameters (others nominal).
     altitude_m : float, optional
         Geometric altitude [m] (default: the study's).
+    base : ModalModel, optional
+        The modal model the parameters perturb (default ``case.modal``; a fuel piece's base).
 
     Returns
     -------
     float or None
         Flutter Mach (the bottom of the range if unstable there; None: stable over the range).
     """
+    from types import SimpleNamespace
+
     from lft_builders.flutter import p_method
 
     alt = ctx.altitude(altitude_m)
-    mm = perturbed_modal(case, structural, values)
+    mm = perturbed_modal(case if base is None else SimpleNamespace(modal=base), structural, values)
     res = p_method(mm, case.rfa(), machs=ctx.machs(case), altitude_m=alt)
     fp = res.flutter
     if fp is None and res.unstable_at_start:
@@ -170,6 +197,8 @@ def robust_bounds(ctx: StudyContext, *, altitude_m=None, progress: bool = False)
     """
     from lft_builders.robust.nominal import nominal_margin
     from lft_builders.robust.margin import robust_flutter_range
+    from lft_builders.study.fuel_pieces import (contains_fuel, end_text, lowest_certificate_options,
+                                                piece_lft, row_pieces, worst_over_pieces)
 
     alt = ctx.altitude(altitude_m)
     r = ctx.spec.robust
@@ -178,26 +207,39 @@ def robust_bounds(ctx: StudyContext, *, altitude_m=None, progress: bool = False)
     for fuel in progress_iter(states, len(states), "robust rows", progress):
         t0 = time.perf_counter()
         case = ctx.case(fuel)
-        structural, notes = structural_parameters(r, case, fuel)
-        flt = ctx.mach_lft(case, structural, altitude_m=alt)
         lo = ctx.mach_range(case)[0]
-        nom = nominal_margin(flt, start=lo)
-        nominal_mach = None if nom.point is None else nom.point.value
-        # search="corners": xtol > 0.5 stops the pattern search after the box corners and the centre
-        # (the heavy-store paper's Table 3 found its extremes on the corners); "pattern" refines the best corner.
-        # Both ends share one evaluator: the corners are screened by the p-method once and the exact
-        # crossing runs only where it decides an extreme (lft_builders.robust.margin.FlutterEvaluator).
-        lowest, highest = robust_flutter_range(
-            flt,
-            start=lo,
-            certify=r.certify,
-            max_evals=r.max_evals,
-            xtol=0.75 if r.search == "corners" else 1.0 / 64,
-            xtol_highest=0.75,
-        )
+        pieces, notes = row_pieces(ctx, case, fuel, alt)
+        ends, nominal_mach, piece_log = [], None, []
+        for base, structural, label in pieces:
+            flt = piece_lft(ctx, case, base, structural, alt)
+            if nominal_mach is None and contains_fuel(structural, fuel):
+                nom = nominal_margin(flt, start=lo)
+                nominal_mach = None if nom.point is None else nom.point.value
+            # search="corners": xtol > 0.5 stops the pattern search after the box corners and the
+            # centre (the heavy-store paper's Table 3 found its extremes on the corners);
+            # "pattern" refines the best corner. Both ends share one evaluator: the corners are
+            # screened by the p-method once and the exact crossing runs only where it decides an
+            # extreme (lft_builders.robust.margin.FlutterEvaluator).
+            lowest, highest = robust_flutter_range(
+                flt,
+                start=lo,
+                certify=r.certify,
+                max_evals=r.max_evals,
+                xtol=0.75 if r.search == "corners" else 1.0 / 64,
+                xtol_highest=0.75,
+                mu_options=lowest_certificate_options(flt, r.certify_pieces),
+                certify_highest=r.certify,
+            )
+            ends.append((lowest, highest, base, structural))
+            piece_log.append(f"{label}: lowest {end_text(lowest)}, highest {end_text(highest)}")
+        lowest, highest, (base_lo, struct_lo), (base_hi, struct_hi) = worst_over_pieces(ends)
+        if len(pieces) > 1:
+            notes += [f"fuel piece {x}" for x in piece_log]
+        structural = struct_lo
         pm = {}
-        for side, res in (("lowest", lowest), ("highest", highest)):
-            m = p_method_mach(ctx, case, structural, res.worst_case, alt)
+        for side, res, bm, sts in (("lowest", lowest, base_lo, struct_lo),
+                                   ("highest", highest, base_hi, struct_hi)):
+            m = p_method_mach(ctx, case, sts, res.worst_case, alt, base=None if bm is case.modal else bm)
             ref = res.point.value if res.point is not None else None
             pm[side] = {
                 "mach": _f(m),

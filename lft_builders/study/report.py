@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["write_report", "summary_text", "table3_text", "TABLE3_ROWS"]
+__all__ = ["write_report", "summary_text", "table3_text", "certificate_line", "TABLE3_ROWS"]
 
 TABLE3_ROWS = (
     ("fuel state, lb/tank", "fuel_lb_per_tank", "{:g}"),
@@ -30,6 +30,9 @@ TABLE3_ROWS = (
     ("damping perturbation, g", "damping_perturbation_g", "{:.3f}"),
     ("stiffness perturbation, %", "stiffness_perturbation_percent", "{:+.0f}"),
     ("Ma_flutter (robust, LFT)", "mach_flutter", "{:.3f}"),
+    ("Ma certified bound (mu)", "mach_certified_bound", "{:.4f}"),
+    ("Ma reached (verified set)", "mach_reached", "{:.4f}"),
+    ("certified gap, % of Ma", "certified_gap_percent", "{:.2f}"),
     ("Ma_flutter p-method (same model)", "p_method_scan_mach", "{:.3f}"),
     ("Ma_flutter p-method (RFA in Mach)", "p_method_mach", "{:.3f}"),
     ("confirmed by p-method", "p_method_agrees", "{}"),
@@ -37,6 +40,33 @@ TABLE3_ROWS = (
     ("range contains nominal", "contains_nominal", "{}"),
     ("inside the Mach fit range", "within_mach_range", "{}"),
 )
+
+
+def certificate_line(res, top=None) -> str:
+    """One line on the mu certificate of a robust end: bound, reached value, gap, or why not.
+
+    Parameters
+    ----------
+    res : RobustFlutterMargin
+        One side of a robust row.
+    top : float, optional
+        Upper end of the model's validity (the Mach fit range): nothing above it is a bound.
+
+    Returns
+    -------
+    str
+    """
+    reached = res.point.value if res.point is not None else None
+    if reached is not None and top is not None and reached > top + 1e-9:
+        return f"no flutter up to the top of the Mach fit range ({top:.2f}); no bound beyond it"
+    if not res.certified:
+        why = res.message or "no certificate"
+        return f"NOT certified ({why}); reached {_fmt(reached, '{:.4f}')} by a verified set"
+    bound = res.lower_bound if res.side == "lowest" else res.upper_bound
+    gap = abs(reached / bound - 1) * 100 if reached and bound else None
+    rel = ">=" if res.side == "lowest" else "<="
+    return (f"certified {rel} {bound:.4f} (mu), reached {reached:.4f} (verified destabilising set), "
+            f"gap {_fmt(gap, '{:.2f}')} %")
 
 
 def _fmt(v, f):
@@ -55,7 +85,7 @@ def _cell(c, key, f):
     v = c.get(key)
     top = c.get("mach_range_upper")
     if (
-        key in ("mach_flutter", "p_method_scan_mach", "p_method_mach")
+        key in ("mach_flutter", "p_method_scan_mach", "p_method_mach", "mach_reached")
         and v is not None
         and top is not None
         and v > top + 1e-9
@@ -120,14 +150,18 @@ def summary_text(result) -> str:
             for n in r.notes:
                 out.append(f"  note ({r.state}): {n}")
             lo, hi = r.lowest, r.highest
+            top = None if r.mach_range is None else r.mach_range[1]
+            ends = [_cell({"mach_flutter": x.point and x.point.value, "mach_range_upper": top},
+                          "mach_flutter", "{:.3f}") for x in (lo, hi)]
             out.append(
-                f"  {r.state}: robust range [{_fmt(lo.point and lo.point.value, '{:.3f}')}, "
-                f"{_fmt(hi.point and hi.point.value, '{:.3f}')}], nominal "
+                f"  {r.state}: robust range [{ends[0]}, {ends[1]}], nominal "
                 f"{_fmt(r.nominal_mach, '{:.3f}')}: "
                 f"{'contains nominal' if r.contains_nominal else 'DOES NOT CONTAIN NOMINAL'}; "
                 f"worst cases {'confirmed' if r.confirmed else 'NOT CONFIRMED'} by the p-method"
                 + ("" if lo.certified else " (lower bound not mu-certified)")
             )
+            for x in (lo, hi):
+                out.append(f"    {x.side}: {certificate_line(x, top)}")
         out.append("")
     fs = result.fuel_sweep
     if fs is not None:
@@ -141,6 +175,21 @@ def summary_text(result) -> str:
                     for v in (fs.lft_mach[i], fs.p_method_mach[i], fs.pk_mach[i])
                 )
             )
+        out.append(
+            "  LFT column: one fuel-mass LFT per drain segment in the modes of the segment's full end "
+            "(FFF, FEF, FEE); the Table 2-3 Mach LFTs use each state's own modes"
+        )
+        rows_nom = nm.mach_rows if nm is not None else []
+        lft_nom = [r["mach"] for r in rows_nom if r["method"].startswith("Mach LFT")]
+        nom_fuel = getattr(s, "nominal_fuel_lb", None)
+        if lft_nom and lft_nom[0] and nom_fuel is not None and nom_fuel in list(fs.fuel_lb):
+            i = list(fs.fuel_lb).index(nom_fuel)
+            if np.isfinite(fs.lft_mach[i]):
+                out.append(
+                    f"  at the nominal {nom_fuel:g} lb: {fs.lft_mach[i]:.4f} here (4 modes of the "
+                    f"{fs.basis_lb[i]:g}-lb state) vs {lft_nom[0]:.4f} in Table 2 (its own 4 modes): "
+                    "the difference is the modal truncation of the fixed basis, not the LFT"
+                )
         out.append("")
     if result.timings_s:
         out.append("timings [s]: " + ", ".join(f"{k} {v:.1f}" for k, v in result.timings_s.items()))

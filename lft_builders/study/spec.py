@@ -30,7 +30,8 @@ Schema (defaults in brackets)::
     mass = "5 %"                   # other cases: +- generalised mass [0]
     damping = [0.0, 0.03]          # structural damping g range (added) [none]
     stiffness = "10 %"             # +- stiffness on all modes [none]
-    certify = false                # mu-certify the lower bound (slow) [false]
+    certify = true                 # mu-certify both ends (D-G certificates) [true]
+    certify_pieces = 12            # chained Mach pieces per lowest-end certificate (budget) [12]
     max_evals = 24                 # exact crossing evaluations per worst-case search [24]
     search = "corners"             # "corners" (box corners + centre) | "pattern" (then refine) ["corners"]
     mu_points = 15                 # frequencies of the mu plot at the critical Mach (0: no plot) [15]
@@ -83,7 +84,8 @@ class RobustSpec:
     mass_percent: float = 0.0
     damping: tuple | None = None
     stiffness_percent: float = 0.0
-    certify: bool = False
+    certify: bool = True
+    certify_pieces: int = 12
     max_evals: int = 24
     search: str = "corners"
     mu_points: int = 15
@@ -100,6 +102,7 @@ class RobustSpec:
             "damping_g": None if self.damping is None else list(self.damping),
             "stiffness_percent": self.stiffness_percent,
             "certify": self.certify,
+            "certify_pieces": self.certify_pieces,
             "max_evals": self.max_evals,
             "search": self.search,
             "mu_points": self.mu_points,
@@ -368,6 +371,7 @@ def parse_study(data: dict) -> StudySpec:
                 "damping",
                 "stiffness",
                 "certify",
+                "certify_pieces",
                 "max_evals",
                 "search",
                 "mu_points",
@@ -429,6 +433,11 @@ def parse_study(data: dict) -> StudySpec:
             if not isinstance(rb["certify"], bool):
                 raise StudyFileError("[robust] certify: expected true or false")
             r.certify = rb["certify"]
+        if "certify_pieces" in rb:
+            r.certify_pieces = int(
+                _range_check("robust", "certify_pieces",
+                             _plain("robust", "certify_pieces", rb["certify_pieces"], int), 1, 200)
+            )
         if "max_evals" in rb:
             r.max_evals = int(
                 _range_check(

@@ -40,19 +40,28 @@ def structured_balance(m, st, n_iter=20, bound=1e4):
         ``s`` is clipped to ``[1/bound, bound]``.
     """
     n = m.shape[0]
-    groups = []
+    gid = np.zeros(n, int)  # group of each index: one per scalar-block index, one per full block
+    k = 0
     for i, b in enumerate(st.blocks):
         idx = np.arange(n)[st.row_slice(i)]
-        groups.extend([[j] for j in idx] if b.is_scalar else [list(idx)])
+        if b.is_scalar:
+            gid[idx] = k + np.arange(idx.size)
+            k += idx.size
+        else:
+            gid[idx] = k
+            k += 1
     s = np.ones(n)
     a = np.abs(m) ** 2
     np.fill_diagonal(a, 0.0)
     for _ in range(n_iter):
-        for g in groups:
-            rs = float(np.sum((s[g, None] ** 2) * a[g, :] / (s[None, :] ** 2)))
-            cs = float(np.sum(a[:, g] * (s[:, None] ** 2) / (s[None, g] ** 2)))
-            if rs > 0 and cs > 0:
-                s[g] *= (cs / rs) ** 0.25
+        # all groups at once (Jacobi form of Osborne's iteration, damped by the fourth root)
+        s2 = s**2
+        rs = np.bincount(gid, s2 * (a @ (1.0 / s2)), minlength=k)
+        cs = np.bincount(gid, (s2 @ a) / s2, minlength=k)
+        ok = (rs > 0) & (cs > 0)
+        f = np.ones(k)
+        f[ok] = (cs[ok] / rs[ok]) ** 0.25
+        s = s * f[gid]
         s /= np.exp(np.mean(np.log(s)))
         s = np.clip(s, 1.0 / bound, bound)  # zero rows/columns would drive s to 0 or inf
     return s
@@ -99,6 +108,9 @@ class DGFeasibility:
     * ``"clarabel"``: the SDP ``min t`` s.t. ``Phi <= t I``, ``D >= eps I``, ``trace D = n``,
       ``t >= -1`` in Clarabel's conic form (exact optimum; its dense KKT system grows with the
       square of the number of scaling parameters, so it is slow for large repeated blocks);
+    * ``"barrier"``: a dense log-barrier method on the explicit basis with early exit at the first
+      feasible point (:func:`mulft.real.dg_barrier.dg_barrier_feasible`; the default with
+      ``restrict``, where the basis is small);
     * ``"descent"``: smoothed ``lambda_max`` descent over the same scalings
       (:func:`mulft.bounds.descent.dg_descent`), warm-started from the last certificate found (the
       previous bisection step or the neighbouring frequency), much cheaper at those sizes.
@@ -116,28 +128,51 @@ class DGFeasibility:
         The block structure.
     eps : float
         Lower bound ``D >= eps I`` of the SDP.
-    solver : {'auto', 'clarabel', 'descent'}
-        Back end (``auto``: descent first, Clarabel while the structure is small).
+    solver : {'auto', 'clarabel', 'descent', 'barrier'}
+        Back end (``auto``: descent first, Clarabel while the structure is small, the barrier
+        with ``restrict``).
     max_clarabel : int
         Largest number of scaling parameters given to Clarabel.
     n_reuse : int
         Recent certificates tried before a new solve.
     margin : float
         A certificate is accepted only with ``lambda_max(Phi) < -margin``.
+    restrict : dict, optional
+        ``{block name: "scalar" | "diagonal"}`` confines ``D`` and ``G`` of chosen repeated real
+        blocks to multiples of the identity or to diagonal matrices: still commuting with the
+        block, so still a valid (more conservative) bound, with far fewer parameters (a 32x
+        repeated block has 2048 full-scaling parameters, 64 diagonal ones).
     """
 
-    def __init__(self, structure, *, eps=1e-5, solver="auto", max_clarabel=300, n_reuse=6, margin=1e-6):
+    def __init__(self, structure, *, eps=1e-5, solver="auto", max_clarabel=300, n_reuse=6, margin=1e-6,
+                 restrict=None):
+        restrict = dict(restrict or {})
+        for name, kind in restrict.items():
+            if name not in structure.names:
+                raise KeyError(f"restrict: unknown block {name!r}; blocks: {structure.names}")
+            if kind not in ("scalar", "diagonal"):
+                raise ValueError(f"restrict[{name!r}] must be 'scalar' or 'diagonal', got {kind!r}")
+            if not structure[structure.index(name)].is_scalar:
+                raise ValueError(f"restrict: block {name!r} is a full block (its D is already scalar)")
+        if restrict and solver == "descent":
+            raise ValueError("restricted scalings need the 'barrier' or 'clarabel' back end")
         if not structure.is_square:
             raise ValueError("DGFeasibility needs a square structure (nw == nz)")
-        if solver not in ("auto", "clarabel", "descent"):
-            raise ValueError(f"solver must be 'auto', 'clarabel' or 'descent', got {solver!r}")
+        if solver not in ("auto", "clarabel", "descent", "barrier"):
+            raise ValueError(f"solver must be 'auto', 'clarabel', 'descent' or 'barrier', got {solver!r}")
         self.structure = st = structure
         n = self.n = st.shape[0]
         dbas, gbas = [], []
         for i, b in enumerate(st.blocks):
             sl = st.row_slice(i)
             k = sl.stop - sl.start
-            loc = _herm_basis(k) if b.is_scalar else [np.eye(k, dtype=complex)]
+            kind = restrict.get(b.name)
+            if kind == "scalar" or not b.is_scalar:
+                loc = [np.eye(k, dtype=complex)]
+            elif kind == "diagonal":
+                loc = [np.diag(np.eye(k)[j]).astype(complex) for j in range(k)]
+            else:
+                loc = _herm_basis(k)
             for e in loc:
                 full = np.zeros((n, n), complex)
                 full[sl, sl] = e
@@ -145,8 +180,9 @@ class DGFeasibility:
                 if b.is_real:
                     gbas.append(full)
         self.n_params = len(dbas) + len(gbas)
+        self.restrict = restrict
         if solver == "auto":
-            solver = "clarabel" if self.n_params <= max_clarabel else "descent"
+            solver = "barrier" if restrict else "clarabel" if self.n_params <= max_clarabel else "descent"
         self.solver = solver
         self.eps = eps
         self.n_reuse = int(n_reuse)
@@ -155,7 +191,7 @@ class DGFeasibility:
         self._warm = None  # descent parameters (balanced coordinates) of the last solve
         self.n_solves = 0  # full solves (Clarabel or descent)
         self.n_reused = 0  # matrices certified by a stored certificate
-        if solver == "clarabel":
+        if solver in ("clarabel", "barrier"):
             self.dbas = np.array(dbas)
             self.gbas = np.array(gbas) if gbas else np.zeros((0, n, n))
             # constant parts of the cone data (D >= eps I, trace, t >= -1)
@@ -186,7 +222,9 @@ class DGFeasibility:
         s = structured_balance(m, self.structure)
         mb = (s[:, None] * m) / s[None, :]
         try:
-            got = self._solve_clarabel(mb) if self.solver == "clarabel" else self._solve_descent(mb)
+            solve = {"clarabel": self._solve_clarabel, "barrier": self._solve_barrier,
+                     "descent": self._solve_descent}[self.solver]
+            got = solve(mb)
         except Exception:  # noqa: BLE001 - a failed solve is "not certified", never an error
             got = None
         if got is None:
@@ -198,6 +236,11 @@ class DGFeasibility:
         if ok:
             self._recent = (self._recent + [(d, g)])[-self.n_reuse:] if self.n_reuse > 0 else []
         return ok, d, g, lam
+
+    def _solve_barrier(self, mb):
+        from mulft.real.dg_barrier import dg_barrier_feasible
+
+        return dg_barrier_feasible(mb, self.dbas, self.gbas)
 
     def _solve_descent(self, mb):
         from mulft.bounds.descent import dg_descent

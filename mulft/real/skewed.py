@@ -352,7 +352,7 @@ def certified_skewed_margin(sys, scaled, *, mode="symmetric", anchor=0.0, direct
                             s_max=None, rtol=2e-3, omega=None, critical_omega=None, n_grid=16,
                             max_solves=60, max_rounds=6, problem=None, max_pieces=None,
                             piece_rtol=0.05, target=None, solver="auto",
-                            max_time=None) -> SkewedCertificate:
+                            max_time=None, restrict=None) -> SkewedCertificate:
     """Largest certified size ``s`` of the scaled blocks (others in their unit ball).
 
     Parameters
@@ -400,6 +400,10 @@ def certified_skewed_margin(sys, scaled, *, mode="symmetric", anchor=0.0, direct
         Side of a one-sided interval.
     n_grid : int
         Points of the initial frequency grid (when ``omega`` is None).
+    restrict : dict, optional
+        ``{block name: "scalar" | "diagonal"}``: restricted D-G scalings of those repeated real
+        blocks when ``problem`` is not given (:class:`DGFeasibility`); e.g. a large repeated
+        flight block on short one-sided pieces.
 
     Returns
     -------
@@ -424,7 +428,7 @@ def certified_skewed_margin(sys, scaled, *, mode="symmetric", anchor=0.0, direct
     if int(max_pieces) < 1 or (mode == "symmetric" and int(max_pieces) != 1):
         raise ValueError(f"max_pieces must be >= 1 (and 1 in symmetric mode), got {max_pieces!r}")
     target = s_max * (1 - 4 * rtol) if target is None else min(float(target), s_max)
-    prob = problem if problem is not None else DGFeasibility(st, solver=solver)
+    prob = problem if problem is not None else DGFeasibility(st, solver=solver, restrict=restrict)
     n0 = prob.n_solves
     timings = {"compile": time.perf_counter() - t0}
     deadline = None if max_time is None else t0 + float(max_time)

@@ -127,6 +127,7 @@ def test_example_heavy_store_toml_is_valid():
     assert s.robust.fuel_uncertainty_lb == 200.0 and s.robust.damping == (0.0, 0.03)
     assert s.robust.stiffness_percent == 10.0 and s.altitude_m == 0.0
     assert s.fuel_sweep_lb[0] == 2600.0 and s.fuel_sweep_lb[-1] == 0.0
+    assert s.robust.certify and s.robust.certify_pieces >= 1  # the product's headline: mu-certified ends
 
 
 # ------------------------------------------------------------------------------ the study

@@ -105,6 +105,7 @@ from lft_builders.cases.heavy_store.params import (
     build_wing,
     check_params,
     elastic_axis_sweep_tan,
+    pylon_damping,
     store_mass_matrix,
 )
 from lft_builders.modal import ModalModel
@@ -217,7 +218,7 @@ class HeavyStoreWing:
         V = self.mode_vectors
         M = V.T @ self.fe_mass_matrix(fuel_lb_per_tank) @ V
         K = stiffness_scale * (V.T @ self.K_fe @ V)
-        return ModalModel(0.5 * (M + M.T), 0.5 * (K + K.T), damping_g=self.modal.damping_g,
+        return ModalModel(0.5 * (M + M.T), 0.5 * (K + K.T), self.modal.C, damping_g=self.modal.damping_g,
                           names=list(self.modal.names), mode_shapes=dict(self.modal.mode_shapes))
 
     def fuel_mass_sensitivity(self, segment: str | None = None) -> np.ndarray:
@@ -371,7 +372,8 @@ def heavy_store_wing(fuel_lb_per_tank=NOMINAL_FUEL_LB, *, n_modes: int = 4, n_el
               "x_ea_m": wing.x_ea_m(y),
               "planform": params.planform(), "frequencies_rad": np.sqrt(lam), "normalisation": "mass",
               "fe_vectors": V, "tank_pitch_rad": V[nb], "tank_yaw_rad": V[nb + 1], "mode_kinds": kinds}
-    modal = ModalModel(np.eye(n), np.diag(lam), damping_g=damping_g, names=names, mode_shapes=shapes)
+    modal = ModalModel(np.eye(n), np.diag(lam), pylon_damping(params, V, lam, nb), damping_g=damping_g,
+                       names=names, mode_shapes=shapes)
     return HeavyStoreWing(st, params, wing, M, K, modal, kinds)
 
 

@@ -33,6 +33,8 @@ __all__ = [
     "GJ_ROOT_NM2",
     "PYLON_PITCH_STIFFNESS_NMPRAD",
     "PYLON_YAW_STIFFNESS_NMPRAD",
+    "PYLON_DAMPING_G",
+    "pylon_damping",
 ]
 
 # ------------------------------------------------------------------------------ tuned constants
@@ -49,6 +51,14 @@ PYLON_PITCH_STIFFNESS_NMPRAD = 4.660e6
 """Pylon pitch spring [N m / rad] (tuned: tank pitch mode = 7.52 Hz)."""
 PYLON_YAW_STIFFNESS_NMPRAD = 2.692e6
 """Pylon yaw spring [N m / rad] (tuned: tank yaw mode = 7.22 Hz)."""
+PYLON_DAMPING_G = 0.02
+"""Structural damping g of the pylon pitch and yaw joints (hysteretic, on the joint springs only).
+A bolted pylon joint with sway braces dissipates energy; 0.02 is the structural damping commonly
+assumed for built-up structure in flutter analysis. Without it the tank-yaw mode, which the
+planar aerodynamics hardly damp (no tank panels), is neutrally stable at zero added damping
+(Re ~ -2e-4 1/s). Enters the modal model as the viscous equivalent
+``C = W^-1/2 (g Phi^T K_pylon Phi) W^-1/2`` (``W = diag(omega_j)``), i.e. ``g K_pylon,jj / omega_j``
+on the diagonal (:func:`pylon_damping`)."""
 
 
 @dataclass(frozen=True)
@@ -81,6 +91,7 @@ class HeavyStoreParameters:
     tank_axis_z_m: float = -0.75
     pylon_pitch_stiffness_nmprad: float = PYLON_PITCH_STIFFNESS_NMPRAD
     pylon_yaw_stiffness_nmprad: float = PYLON_YAW_STIFFNESS_NMPRAD
+    pylon_damping_g: float = PYLON_DAMPING_G  # structural damping of the two pylon joints
     # wing-tip launcher + missile
     tip_mass_kg: float = 145.0
     tip_x_offset_m: float = -0.015  # missile CG 1.5 cm ahead of the tip EA
@@ -192,6 +203,34 @@ def build_wing(params: HeavyStoreParameters, n_elements: int, damping_g) -> Beam
     )
 
 
+def pylon_damping(params: HeavyStoreParameters, V: np.ndarray, lam: np.ndarray, n_beam: int) -> np.ndarray:
+    """Viscous modal damping of the pylon joints, ``W^-1/2 (g Phi^T K_pylon Phi) W^-1/2``.
+
+    Parameters
+    ----------
+    params : HeavyStoreParameters
+        Joint stiffnesses and their structural damping ``pylon_damping_g``.
+    V : (n_beam + 2, n) array
+        Mass-normalised FE mode vectors (the last two DOFs are the pylon pitch and yaw).
+    lam : (n,) array
+        Their eigenvalues ``omega_j^2`` [rad^2/s^2].
+    n_beam : int
+        Number of beam DOFs.
+
+    Returns
+    -------
+    (n, n) array
+        Symmetric positive semi-definite damping matrix [N s per unit modal coordinate].
+    """
+    kp = np.zeros((n_beam + 2, n_beam + 2))
+    kp[n_beam, n_beam] = params.pylon_pitch_stiffness_nmprad
+    kp[n_beam + 1, n_beam + 1] = params.pylon_yaw_stiffness_nmprad
+    hyst = params.pylon_damping_g * (V.T @ kp @ V)
+    w = 1.0 / np.sqrt(np.sqrt(np.clip(lam, 1e-12, None)))
+    c = w[:, None] * hyst * w[None, :]
+    return 0.5 * (c + c.T)
+
+
 def check_params(params):
     """Validated model constants (default :class:`HeavyStoreParameters` for None).
 
@@ -216,6 +255,9 @@ def check_params(params):
               "mass_per_area_kgpm2"):
         if getattr(params, k) <= 0:
             raise ValueError(f"HeavyStoreParameters.{k} must be > 0, got {getattr(params, k)}")
+    if not 0.0 <= params.pylon_damping_g <= 0.2:
+        raise ValueError(f"HeavyStoreParameters.pylon_damping_g must be within [0, 0.2], "
+                         f"got {params.pylon_damping_g}")
     if not 0.0 <= params.washout_factor <= 1.5:
         raise ValueError(f"HeavyStoreParameters.washout_factor must be within [0, 1.5] (1 = the swept beam's "
                          f"kinematic washout), got {params.washout_factor}")
