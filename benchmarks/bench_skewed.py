@@ -93,9 +93,8 @@ def _solves(res) -> int:
 def table(max_time: float, variants=("before", "after"), max_pieces: int = 12):
     """Per Table-3 row: certified bound, reached value, gap, D-G solves, time (both variants)."""
     from lft_builders.robust.margin import robust_flutter_margin
+    from lft_builders.study.context import StudyContext, structural_parameters
     from lft_builders.study.fuel_pieces import lowest_certificate_options
-    from lft_builders.study.parts import _structural
-    from lft_builders.study.runner import StudyContext
     from lft_builders.study.spec import load_study
 
     spec = load_study("examples/heavy_store.toml")
@@ -103,7 +102,7 @@ def table(max_time: float, variants=("before", "after"), max_pieces: int = 12):
     rows = []
     for fuel in spec.robust.fuel_lb:
         case = ctx.case(fuel)
-        structural, _ = _structural(ctx, case, fuel)
+        structural, _ = structural_parameters(ctx.spec.robust, case, fuel)
         flt = ctx.mach_lft(case, structural)
         start = ctx.mach_range(case)[0]
         for side in ("lowest", "highest"):
@@ -141,7 +140,7 @@ def main(argv=None):
     ap.add_argument("--variants", default="before,after", help="with --table: before, after or both")
     args = ap.parse_args(argv)
     if args.table:
-        from lft_builders.study.runner import blas_thread_limit
+        from lft_builders.study.blas import blas_thread_limit
 
         with blas_thread_limit(1):
             rows = table(args.max_time, tuple(args.variants.split(",")), args.pieces)

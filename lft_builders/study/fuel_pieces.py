@@ -166,7 +166,19 @@ def piece_lft(ctx, case, base, structural, altitude_m=None):
 
 
 def contains_fuel(structural, fuel_lb) -> bool:
-    """The piece's fuel range contains the row's fuel state (or the row has no fuel parameter)."""
+    """The piece's fuel range contains the row's fuel state (or the row has no fuel parameter).
+
+    Parameters
+    ----------
+    structural : list of StructuralParameter
+        The piece's parameters.
+    fuel_lb : float or None
+        The row's fuel per tank [lb].
+
+    Returns
+    -------
+    bool
+    """
     fuel = [sp for sp in structural if sp.name == "fuel"]
     return not fuel or fuel_lb is None or fuel[0].lower - 1e-9 <= fuel_lb <= fuel[0].upper + 1e-9
 
@@ -176,7 +188,20 @@ def lowest_certificate_options(flt, max_pieces: int = 12) -> dict:
     flight block (valid, conservative on long pieces; 64 instead of 2048 parameters for a 32x
     repeated Mach block; measured on the heavy-store 2000-lb row: a first piece twice as long as
     with scalar scalings in half the time), one chain of at most ``max_pieces`` pieces (a
-    deterministic budget: the bound certified so far is kept when it runs out)."""
+    deterministic budget: the bound certified so far is kept when it runs out).
+
+    Parameters
+    ----------
+    flt : FlutterLFT
+        The row's (or piece's) Mach LFT.
+    max_pieces : int
+        Chained Mach pieces of the lowest-end certificate.
+
+    Returns
+    -------
+    dict
+        ``mu_options`` of :func:`lft_builders.robust.margin.robust_flutter_margin`.
+    """
     st = flt.system.structure
     k = st[st.index(flt.flight)]
     opts = {"segments": 1, "max_pieces": int(max_pieces)}
@@ -186,14 +211,35 @@ def lowest_certificate_options(flt, max_pieces: int = 12) -> dict:
 
 
 def end_text(res) -> str:
-    """The reached flutter value of one end as text."""
+    """The reached flutter value of one end as text.
+
+    Parameters
+    ----------
+    res : RobustFlutterMargin
+        One end of a robust row.
+
+    Returns
+    -------
+    str
+    """
     v = None if res.point is None else res.point.value
     return "-" if v is None else f"{v:.4f}"
 
 
 def worst_over_pieces(ends):
     """Lowest and highest ends over the pieces of a row (certified bounds: the worst piece's
-    bound is replaced by the minimum / maximum over all pieces, certified only if all are)."""
+    bound is replaced by the minimum / maximum over all pieces, certified only if all are).
+
+    Parameters
+    ----------
+    ends : list of (RobustFlutterMargin, RobustFlutterMargin, ModalModel, list)
+        Per piece: lowest end, highest end, base model, structural parameters.
+
+    Returns
+    -------
+    (RobustFlutterMargin, RobustFlutterMargin, tuple, tuple)
+        Lowest and highest ends over the row, and ``(base, structural)`` of their pieces.
+    """
     from dataclasses import replace
 
     def val(res, inf):

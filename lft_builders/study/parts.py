@@ -28,6 +28,7 @@ def _f(x):
 
 __all__ = [
     "RobustRow",
+    "certified_cells",
     "FuelSweepResult",
     "robust_bounds",
     "fuel_sweep",

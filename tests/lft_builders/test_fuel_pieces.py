@@ -40,7 +40,7 @@ def test_piece_models_are_the_physical_mass_at_every_fuel():
 def fef_case():
     from pathlib import Path
 
-    from lft_builders.study.runner import StudyContext
+    from lft_builders.study.context import StudyContext
     from lft_builders.study.spec import load_study
 
     ctx = StudyContext(load_study(Path(__file__).resolve().parents[2] / "examples" / "heavy_store.toml"))
@@ -50,8 +50,8 @@ def fef_case():
 def _flutter_mach(ctx, case, modal):
     from lft_builders.flutter.solvers import p_method
 
-    res = p_method(modal, case.rfa(), machs=ctx.machs(case, 81), altitude_m=ctx.spec.altitude_m)
-    return np.inf if res.flutter is None else res.flutter.speed_mps / ctx.a
+    res = p_method(modal, case.rfa(), machs=ctx.machs(case, 81), altitude_m=ctx.altitude())
+    return np.inf if res.flutter is None else res.flutter.speed_mps / ctx.condition().speed_of_sound_mps
 
 
 @pytest.mark.slow
