@@ -7,7 +7,7 @@ Heavy Store Configuration" (Table 3 and Fig. 9):
   Mach over the box of fuel (or generalised mass), structural damping and stiffness
   (:class:`RobustRow`), each worst case confirmed by the p-method.
 * :func:`fuel_sweep` -- Fig. 9: flutter Mach versus fuel by the exact crossing of a
-  fuel-mass LFT per drain segment, the p-method and p-k (:class:`FuelSweepResult`).
+  fuel-mass LFT per drain segment, the p-method and p-k (:class:`lft_builders.cases.heavy_store.sweep.FuelFlutterSweep`).
 
 Both take a :class:`lft_builders.study.context.StudyContext` and an optional altitude.
 """
@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lft_builders.study.context import StudyContext, perturbed_modal, progress_iter, structural_parameters
+from lft_builders.cases.heavy_store.sweep import FuelFlutterSweep
 from mulft.serialize import json_float
 
 
@@ -29,7 +30,6 @@ def _f(x):
 __all__ = [
     "RobustRow",
     "certified_cells",
-    "FuelSweepResult",
     "robust_bounds",
     "fuel_sweep",
 ]
@@ -281,67 +281,7 @@ def robust_bounds(ctx: StudyContext, *, altitude_m=None, progress: bool = False)
 # ------------------------------------------------------------------------------ fuel sweep (Fig. 9)
 
 
-@dataclass
-class FuelSweepResult:
-    """Flutter Mach versus fuel per tank (the heavy-store paper's Fig. 9), three methods side by side.
-
-    ``lft_mach``: exact crossing of the fuel-mass Mach LFT of the point's drain segment (modal basis
-    fixed at the segment's full end, ``basis_lb``); ``p_method_mach`` and ``pk_mach``: Mach sweeps with
-    the state's own modes. NaN (None in JSON): stable up to the top of the Mach range.
-    """
-
-    fuel_lb: np.ndarray
-    labels: list
-    basis_lb: np.ndarray
-    lft_mach: np.ndarray
-    p_method_mach: np.ndarray
-    pk_mach: np.ndarray
-    mach_range: tuple
-    altitude_m: float
-    time_s: float = 0.0
-    full_fuel_lb: float = 2600.0
-    named_states: dict = field(default_factory=lambda: {"FFF": 2600.0, "FEF": 1300.0, "FEE": 650.0, "EEE": 0.0})
-
-    @property
-    def mass_perturbation_from_fff_lb(self) -> np.ndarray:
-        """Fuel drained from the full tank [lb per tank]."""
-        return self.full_fuel_lb - self.fuel_lb
-
-    def to_dict(self) -> dict:
-        return {
-            "fuel_lb_per_tank": self.fuel_lb.tolist(),
-            "labels": list(self.labels),
-            "mass_perturbation_from_fff_lb": self.mass_perturbation_from_fff_lb.tolist(),
-            "basis_lb_per_tank": self.basis_lb.tolist(),
-            "lft_mach": [_f(x) for x in self.lft_mach],
-            "p_method_mach": [_f(x) for x in self.p_method_mach],
-            "pk_mach": [_f(x) for x in self.pk_mach],
-            "mach_range": list(self.mach_range),
-            "altitude_m": self.altitude_m,
-            "time_s": self.time_s,
-        }
-
-    def plot(self, ax=None):
-        """Flutter Mach vs fuel drained from FFF (the paper's Fig. 9 axes); returns the Axes."""
-        import matplotlib.pyplot as plt
-
-        if ax is None:
-            _, ax = plt.subplots(figsize=(7, 4.5))
-        x = self.mass_perturbation_from_fff_lb
-        ax.plot(x, self.lft_mach, "o-", label="Mach LFT (exact crossing, fuel block per segment)")
-        ax.plot(x, self.p_method_mach, "s--", label="p-method (own modes)")
-        ax.plot(x, self.pk_mach, "^:", label="p-k (own modes)")
-        for name, lb in self.named_states.items():
-            ax.axvline(self.full_fuel_lb - lb, color="0.85", lw=0.8)
-            ax.text(self.full_fuel_lb - lb, self.mach_range[1] + 0.01, name, ha="center", fontsize="small")
-        ax.set_ylim(self.mach_range[0] - 0.02, self.mach_range[1] + 0.05)
-        ax.set_xlabel("mass perturbation from FFF [lb per tank]")
-        ax.set_ylabel(f"flutter Mach (altitude {self.altitude_m:g} m)")
-        ax.legend(fontsize="small", loc="lower right")
-        return ax
-
-
-def fuel_sweep(ctx: StudyContext, *, altitude_m=None, lft: bool = True, progress: bool = False) -> FuelSweepResult:
+def fuel_sweep(ctx: StudyContext, *, altitude_m=None, lft: bool = True, progress: bool = False) -> FuelFlutterSweep:
     """Fig. 9: flutter Mach vs fuel per tank by the fuel-mass LFT, the p-method and p-k.
 
     Parameters
@@ -357,7 +297,8 @@ def fuel_sweep(ctx: StudyContext, *, altitude_m=None, lft: bool = True, progress
 
     Returns
     -------
-    FuelSweepResult
+    FuelFlutterSweep
+        With the ``lft_mach``, ``p_method_mach``, ``pk_mach`` and ``basis_lb`` columns.
     """
     from lft_builders.flutter import p_method, pk_method
     from lft_builders.robust.lfts import mass_parameter
@@ -413,16 +354,16 @@ def fuel_sweep(ctx: StudyContext, *, altitude_m=None, lft: bool = True, progress
         except ValueError:
             v = top[0]  # unstable at the bottom of the range
         lm.append(v if (np.isnan(v) or v <= top[1] + 1e-9) else np.nan)
-    return FuelSweepResult(
+    return FuelFlutterSweep(
         np.array(fuels, float),
         labels,
-        np.array(basis, float),
-        np.array(lm, float),
-        np.array(pm, float),
-        np.array(pkm, float),
         tuple(top),
         alt,
-        time.perf_counter() - t0,
-        fuel_model.FULL_FUEL_LB,
-        dict(fuel_model.FUEL_STATES),
+        pk_mach=np.array(pkm, float),
+        p_method_mach=np.array(pm, float),
+        lft_mach=np.array(lm, float),
+        basis_lb=np.array(basis, float),
+        time_s=time.perf_counter() - t0,
+        full_fuel_lb=fuel_model.FULL_FUEL_LB,
+        named_states=dict(fuel_model.FUEL_STATES),
     )

@@ -43,7 +43,8 @@ import numpy as np
 from lft_builders.atmosphere import KNOT_MPS
 from lft_builders.study.blas import blas_thread_limit
 from lft_builders.study.context import StudyContext, structural_parameters
-from lft_builders.study.parts import FuelSweepResult, fuel_sweep, robust_bounds
+from lft_builders.cases.heavy_store.sweep import FuelFlutterSweep
+from lft_builders.study.parts import fuel_sweep, robust_bounds
 from lft_builders.study.spec import StudySpec, load_study
 from mulft.serialize import json_float
 
@@ -248,7 +249,7 @@ class StudyResult:
     spec: StudySpec
     nominal: NominalComparison | None = None
     robust: list | None = None
-    fuel_sweep: FuelSweepResult | None = None
+    fuel_sweep: FuelFlutterSweep | None = None
     mu_at_critical: dict | None = None
     timings_s: dict = field(default_factory=dict)
 

@@ -176,7 +176,7 @@ def test_fig9_trend_dip_then_rise(dlm_available):
     """Seed 000 Fig. 9 and text: FFF 0.70 -> FEF 0.58 (dip), rise again after FEF, nominal ~0.70,
     torsion-mode flutter; EEE stable to Mach 0.9. (FEE: stable here, 'similar to FEF' in the seed.)"""
     r = hs.flutter_mach_vs_fuel(["FFF", 2000, "FEF", hs.NOMINAL_FUEL_LB, "FEE", "EEE"], aero="dlm")
-    m_fff, m_2000, m_fef, m_nom, m_fee, m_eee = r.flutter_mach
+    m_fff, m_2000, m_fef, m_nom, m_fee, m_eee = r.pk_mach
     assert not r.unstable_at_start.any()
     assert m_fff > m_2000 > m_fef  # dip from FFF to FEF
     assert m_fef == pytest.approx(0.58, abs=0.02)  # seed FEF
@@ -186,14 +186,14 @@ def test_fig9_trend_dip_then_rise(dlm_available):
     assert all(4.8 < f < 5.35 for f in r.frequency_hz[:4])  # near the 5.35 Hz torsion mode (seed LCO)
     assert np.isnan(m_eee) and np.isnan(m_fee)  # documented: stable to Mach 0.9
     d = r.to_dict()
-    assert d["labels"] == ["FFF", "FPF", "FEF", "FEP", "FEE", "EEE"] and d["flutter_mach"][-1] is None
+    assert d["labels"] == ["FFF", "FPF", "FEF", "FEP", "FEE", "EEE"] and d["pk_mach"][-1] is None
 
 
 def test_added_damping_delays_classical_flutter(dlm_available):
     """Seed Table 3: +0.03 structural damping raises the flutter Mach (the 'highest' corner) but the
     wing still flutters below Mach 0.9 at 2000 lb/tank; a steeper rise at FFF than at FEF."""
-    g0 = hs.flutter_mach_vs_fuel(["FFF", 2000, "FEF"], aero="dlm").flutter_mach
-    g3 = hs.flutter_mach_vs_fuel(["FFF", 2000, "FEF"], aero="dlm", damping_g=0.03).flutter_mach
+    g0 = hs.flutter_mach_vs_fuel(["FFF", 2000, "FEF"], aero="dlm").pk_mach
+    g3 = hs.flutter_mach_vs_fuel(["FFF", 2000, "FEF"], aero="dlm", damping_g=0.03).pk_mach
     assert np.all(np.isfinite(g3)) and np.all(g3 < 0.9)
     assert np.all(g3 - g0 > 0.04) and np.all(g3 - g0 < 0.2)
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from lft_builders.study.report import table3_text, write_report
-from lft_builders.study.parts import FuelSweepResult
+from lft_builders.cases.heavy_store.sweep import FuelFlutterSweep
 from lft_builders.study.runner import StudyResult, run_study
 from lft_builders.study.spec import parse_study
 
@@ -81,15 +81,15 @@ def test_summary_and_table3_text(result):
 def test_fuel_sweep_plot_and_csv(tmp_path):
     """A synthetic Fig.-9 result (no model) goes to CSV and PNG; NaN -> empty cell / null."""
     spec = parse_study({"study": {"case": "heavy-store"}})
-    fs = FuelSweepResult(
+    fs = FuelFlutterSweep(
         np.array([2600.0, 1300.0, 0.0]),
         ["FFF", "FEF", "EEE"],
-        np.array([2600.0, 1300.0, 650.0]),
-        np.array([0.7, 0.58, np.nan]),
-        np.array([0.71, 0.59, np.nan]),
-        np.array([0.7, 0.57, np.nan]),
         (0.4, 0.9),
         0.0,
+        basis_lb=np.array([2600.0, 1300.0, 650.0]),
+        lft_mach=np.array([0.7, 0.58, np.nan]),
+        p_method_mach=np.array([0.71, 0.59, np.nan]),
+        pk_mach=np.array([0.7, 0.57, np.nan]),
     )
     res = StudyResult(spec, fuel_sweep=fs)
     files = write_report(res, tmp_path)

@@ -22,6 +22,7 @@ the 1000-lb nominal (shallow crossing there).
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -30,13 +31,22 @@ from lft_builders.cases.heavy_store.aero import heavy_store_gaf
 from lft_builders.cases.heavy_store.fuel import FUEL_STATES, FULL_FUEL_LB, fuel_lb
 from lft_builders.cases.heavy_store.model import heavy_store_wing
 from lft_builders.cases.heavy_store.params import HeavyStoreParameters
+from mulft.serialize import json_float
 
 __all__ = ["FuelFlutterSweep", "flutter_mach_vs_fuel"]
 
 
 @dataclass
 class FuelFlutterSweep:
-    """Matched flutter Mach versus fuel (the heavy-store paper's Fig. 9 style), p-k Mach sweep at one altitude.
+    """Flutter Mach versus fuel per tank (Fig. 9 of "Flutter Analysis for the F-16A/B in Heavy Store
+    Configuration"): one column per method a run computed.
+
+    :func:`flutter_mach_vs_fuel` fills the p-k column with its details (``frequency_hz``,
+    ``mode_kind``, ``unstable_at_start``, ``aero_source``); the study's fuel sweep
+    (:func:`lft_builders.study.parts.fuel_sweep`) fills the fuel-mass LFT, p-method and p-k columns.
+    A column a run did not compute is ``None`` (and absent from :meth:`to_dict`). In a column, NaN
+    (``null`` in JSON) means stable up to ``mach_range[1]``; ``mach_range[0]`` means already unstable
+    at the lowest Mach.
 
     Attributes
     ----------
@@ -44,56 +54,112 @@ class FuelFlutterSweep:
         Fuel per tank [lb].
     labels : list of str
         Compartment codes (``FFF``, ``FPF``, ...).
-    flutter_mach : ndarray
-        Lowest matched flutter Mach in the sweep range (NaN: none up to ``mach_range[1]``;
-        ``mach_range[0]`` when already unstable at the lowest Mach, flagged in ``unstable_at_start``).
-    frequency_hz : ndarray
-        Flutter frequency [Hz] (NaN if none).
-    mode_kind : list of str
-        Kind of the fluttering mode branch (by strain energy at zero airspeed).
-    unstable_at_start : ndarray of bool
-    mach_range : tuple
+    mach_range : tuple of float
+        Lowest and highest Mach of the sweep.
     altitude_m : float
-    aero_source : str
+        Geometric altitude of the Mach sweep (ISA) [m].
+    pk_mach : ndarray, optional
+        Matched flutter Mach by p-k, each state with its own modes.
+    p_method_mach : ndarray, optional
+        Matched flutter Mach by the p-method (RFA), each state with its own modes.
+    lft_mach : ndarray, optional
+        Exact crossing of the fuel-mass Mach LFT of the point's drain segment.
+    basis_lb : ndarray, optional
+        Fuel per tank [lb] of the modal basis of each point's LFT (the segment's full end).
+    frequency_hz : ndarray, optional
+        p-k flutter frequency [Hz] (NaN if none).
+    mode_kind : list of str, optional
+        Kind of the fluttering p-k mode branch (by strain energy at zero airspeed).
+    unstable_at_start : ndarray of bool, optional
+        p-k already unstable at ``mach_range[0]``.
+    aero_source : str, optional
+        Source of the aerodynamic table (``"dlm"``, ``"strip"``).
+    time_s : float
+        Wall time of the sweep [s].
+    full_fuel_lb : float
+        Full tank [lb per tank] (the origin of the "drained from FFF" axis).
+    named_states : dict
+        Compartment code -> fuel per tank [lb], marked on the plot.
+    notes : dict
+        Free-form remarks (strings in JSON).
     """
 
     fuel_lb: np.ndarray
     labels: list
-    flutter_mach: np.ndarray
-    frequency_hz: np.ndarray
-    mode_kind: list
-    unstable_at_start: np.ndarray
     mach_range: tuple
     altitude_m: float
-    aero_source: str
+    pk_mach: np.ndarray | None = None
+    p_method_mach: np.ndarray | None = None
+    lft_mach: np.ndarray | None = None
+    basis_lb: np.ndarray | None = None
+    frequency_hz: np.ndarray | None = None
+    mode_kind: list | None = None
+    unstable_at_start: np.ndarray | None = None
+    aero_source: str | None = None
+    time_s: float = 0.0
+    full_fuel_lb: float = FULL_FUEL_LB
+    named_states: dict = field(default_factory=lambda: dict(FUEL_STATES))
     notes: dict = field(default_factory=dict)
 
-    def to_dict(self) -> dict:
-        def fl(a):
-            return [None if not np.isfinite(x) else float(x) for x in a]
+    @property
+    def mass_perturbation_from_fff_lb(self) -> np.ndarray:
+        """Fuel drained from the full tank [lb per tank]."""
+        return self.full_fuel_lb - self.fuel_lb
 
-        return {"fuel_lb": fl(self.fuel_lb), "labels": list(self.labels),
-                "flutter_mach": fl(self.flutter_mach),
-                "frequency_hz": fl(self.frequency_hz), "mode_kind": list(self.mode_kind),
-                "unstable_at_start": [bool(x) for x in self.unstable_at_start],
-                "mach_range": [float(x) for x in self.mach_range], "altitude_m": float(self.altitude_m),
-                "aero_source": self.aero_source, "notes": {k: str(v) for k, v in self.notes.items()}}
+    def to_dict(self) -> dict:
+        """JSON-safe dict: the computed columns (NaN -> ``null``) and the sweep's settings."""
+        d = {"fuel_lb_per_tank": self.fuel_lb.tolist(), "labels": list(self.labels),
+             "mass_perturbation_from_fff_lb": self.mass_perturbation_from_fff_lb.tolist()}
+        if self.basis_lb is not None:
+            d["basis_lb_per_tank"] = self.basis_lb.tolist()
+        for key in ("lft_mach", "p_method_mach", "pk_mach"):
+            if getattr(self, key) is not None:
+                d[key] = [json_float(x, inf_as=None) for x in getattr(self, key)]
+        d.update({"mach_range": list(self.mach_range), "altitude_m": self.altitude_m, "time_s": self.time_s})
+        if self.frequency_hz is not None:
+            d["frequency_hz"] = [json_float(x, inf_as=None) for x in self.frequency_hz]
+        if self.mode_kind is not None:
+            d["mode_kind"] = list(self.mode_kind)
+        if self.unstable_at_start is not None:
+            d["unstable_at_start"] = [bool(x) for x in self.unstable_at_start]
+        if self.aero_source is not None:
+            d["aero_source"] = self.aero_source
+        if self.notes:
+            d["notes"] = {k: str(v) for k, v in self.notes.items()}
+        return d
 
     def plot(self, ax=None):
-        """Flutter Mach versus fuel drained from FFF (the paper's Fig. 9 axes); returns the Axes."""
+        """Flutter Mach vs fuel drained from FFF (the paper's Fig. 9 axes), one line per computed column.
+
+        Parameters
+        ----------
+        ax : matplotlib Axes, optional
+            Axes to draw on (default: a new figure).
+
+        Returns
+        -------
+        matplotlib Axes
+        """
         import matplotlib.pyplot as plt
 
         if ax is None:
-            _, ax = plt.subplots()
-        drained = FULL_FUEL_LB - self.fuel_lb
-        ax.plot(drained, self.flutter_mach, "o-", label=f"p-k ({self.aero_source})")
-        for name, lb in FUEL_STATES.items():
-            ax.axvline(FULL_FUEL_LB - lb, color="0.8", lw=0.8)
-            ax.text(FULL_FUEL_LB - lb, self.mach_range[1], name, ha="center", va="bottom", fontsize="small")
-        ax.set_xlabel("fuel drained from FFF [lb per tank]")
-        ax.set_ylabel(f"matched flutter Mach (altitude {self.altitude_m:g} m)")
-        ax.set_ylim(self.mach_range[0] - 0.05, self.mach_range[1] + 0.05)
-        ax.legend()
+            _, ax = plt.subplots(figsize=(7, 4.5))
+        x = self.mass_perturbation_from_fff_lb
+        pk_label = "p-k (own modes)" if self.aero_source is None else f"p-k ({self.aero_source})"
+        for col, style, label in (
+            (self.lft_mach, "o-", "Mach LFT (exact crossing, fuel block per segment)"),
+            (self.p_method_mach, "s--", "p-method (own modes)"),
+            (self.pk_mach, "^:", pk_label),
+        ):
+            if col is not None:
+                ax.plot(x, col, style, label=label)
+        for name, lb in self.named_states.items():
+            ax.axvline(self.full_fuel_lb - lb, color="0.85", lw=0.8)
+            ax.text(self.full_fuel_lb - lb, self.mach_range[1] + 0.01, name, ha="center", fontsize="small")
+        ax.set_ylim(self.mach_range[0] - 0.02, self.mach_range[1] + 0.05)
+        ax.set_xlabel("mass perturbation from FFF [lb per tank]")
+        ax.set_ylabel(f"flutter Mach (altitude {self.altitude_m:g} m)")
+        ax.legend(fontsize="small", loc="lower right")
         return ax
 
 
@@ -125,6 +191,7 @@ def flutter_mach_vs_fuel(fuel_lb_per_tank=(2600, 2200, 1800, 1500, 1300, 1000, 6
     """
     from lft_builders.flutter import pk_method
 
+    t0 = time.perf_counter()
     fuels = [fuel_lb(f) for f in np.atleast_1d(np.asarray(fuel_lb_per_tank, dtype=object))]
     out_m, out_f, kinds, start, labels = [], [], [], [], []
     src = None
@@ -150,5 +217,6 @@ def flutter_mach_vs_fuel(fuel_lb_per_tank=(2600, 2200, 1800, 1500, 1300, 1000, 6
             out_f.append(np.nan)
             kinds.append("none")
     mr = (float(ms[0]), float(ms[-1]))
-    return FuelFlutterSweep(np.array(fuels, dtype=float), labels, np.array(out_m), np.array(out_f), kinds,
-                            np.array(start), mr, float(altitude_m), str(src))
+    return FuelFlutterSweep(np.array(fuels, dtype=float), labels, mr, float(altitude_m), pk_mach=np.array(out_m),
+                            frequency_hz=np.array(out_f), mode_kind=kinds, unstable_at_start=np.array(start),
+                            aero_source=str(src), time_s=time.perf_counter() - t0)
