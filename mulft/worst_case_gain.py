@@ -50,13 +50,9 @@ from mulft.blocks import BlockStructure, ComplexFull
 from mulft.plant import close_blocks, default_frequency_grid, plant_freqresp
 from mulft.real.intervals import certify_axis
 from mulft.mu import mu
+from mulft.serialize import json_float
 
 __all__ = ["WorstCaseGain", "worst_case_gain", "channel_plant"]
-
-
-def _jf(x):
-    x = float(x)
-    return x if np.isfinite(x) else None
 
 
 @dataclass
@@ -107,12 +103,13 @@ class WorstCaseGain:
         return self.upper / self.lower - 1 if self.lower > 0 else np.inf
 
     def to_dict(self) -> dict:
-        return {"upper": _jf(self.upper), "lower": _jf(self.lower), "gap": _jf(self.gap),
+        return {"upper": json_float(self.upper, inf_as=None), "lower": json_float(self.lower, inf_as=None),
+                "gap": json_float(self.gap, inf_as=None),
                 "certified": bool(self.certified),
                 "worst_delta": {k: float(v) for k, v in self.worst_delta.items()},
                 "worst_values": {k: float(v) for k, v in self.worst_values.items()},
-                "worst_omega_rad_s": _jf(self.worst_omega_rad_s),
-                "nominal_gain": _jf(self.nominal_gain),
+                "worst_omega_rad_s": json_float(self.worst_omega_rad_s, inf_as=None),
+                "nominal_gain": json_float(self.nominal_gain, inf_as=None),
                 "sampled_gains": [float(g) for g in self.sampled_gains],
                 "n_rounds": int(self.n_rounds), "timings_s": dict(self.timings),
                 "method": self.method, "axis": self.axis}

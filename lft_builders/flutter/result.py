@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lft_builders.atmosphere import RHO0_KGM3
+from mulft.serialize import json_array, json_float
 
 __all__ = ["FlutterPoint", "FlutterResult", "damping_from_root"]
 
@@ -57,15 +58,7 @@ class FlutterPoint:
 
     def to_dict(self) -> dict:
         d = dict(self.__dict__)
-        return {k: (None if isinstance(v, float) and not np.isfinite(v) else v) for k, v in d.items()}
-
-
-def _clean(a):
-    a = np.asarray(a)
-    if np.iscomplexobj(a):
-        return {"real": _clean(a.real), "imag": _clean(a.imag)}
-    return [(None if (isinstance(x, float) and not np.isfinite(x)) else x) for x in a.ravel().tolist()] \
-        if a.ndim == 1 else [_clean(r) for r in a]
+        return {k: (json_float(v, inf_as=None) if isinstance(v, float) else v) for k, v in d.items()}
 
 
 @dataclass
@@ -138,11 +131,11 @@ class FlutterResult:
 
     def to_dict(self) -> dict:
         return {
-            "method": self.method, "sweep_name": self.sweep_name, "sweep": _clean(self.sweep),
-            "speed_mps": _clean(self.speed_mps), "q_pa": _clean(self.q_pa), "rho_kgm3": _clean(self.rho_kgm3),
-            "mach": _clean(self.mach), "eigenvalue": _clean(self.eigenvalue),
-            "frequency_hz": _clean(self.frequency_hz), "damping_g": _clean(self.damping_g),
-            "zeta": _clean(self.zeta), "k": _clean(self.k), "converged": self.converged.tolist(),
+            "method": self.method, "sweep_name": self.sweep_name, "sweep": json_array(self.sweep),
+            "speed_mps": json_array(self.speed_mps), "q_pa": json_array(self.q_pa), "rho_kgm3": json_array(self.rho_kgm3),
+            "mach": json_array(self.mach), "eigenvalue": json_array(self.eigenvalue),
+            "frequency_hz": json_array(self.frequency_hz), "damping_g": json_array(self.damping_g),
+            "zeta": json_array(self.zeta), "k": json_array(self.k), "converged": self.converged.tolist(),
             "mode_names": list(self.mode_names), "aero_free": self.aero_free.tolist(), "b_ref_m": self.b_ref,
             "flutter_points": [p.to_dict() for p in self.flutter_points],
             "divergence_points": [p.to_dict() for p in self.divergence_points],

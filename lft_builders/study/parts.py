@@ -23,10 +23,6 @@ from lft_builders.cases.heavy_store.sweep import FuelFlutterSweep
 from mulft.serialize import json_float
 
 
-def _f(x):
-    """JSON-safe float, None for NaN and infinities."""
-    return json_float(x, inf_as=None)
-
 __all__ = [
     "RobustRow",
     "certified_cells",
@@ -80,18 +76,18 @@ class RobustRow:
                 "state": self.state,
                 "side": side,
                 "fuel_lb_per_tank": self.fuel_lb,
-                "mach_flutter": _f(r.point.value) if r.point is not None else None,
-                "mach_lower_bound": _f(r.lower_bound),
-                "mach_upper_bound": _f(r.upper_bound),
+                "mach_flutter": json_float(r.point.value, inf_as=None) if r.point is not None else None,
+                "mach_lower_bound": json_float(r.lower_bound, inf_as=None),
+                "mach_upper_bound": json_float(r.upper_bound, inf_as=None),
                 "certified": bool(r.certified),
                 **certified_cells(r),
-                "p_method_scan_mach": None if r.p_method is None else _f(r.p_method.value),
+                "p_method_scan_mach": None if r.p_method is None else json_float(r.p_method.value, inf_as=None),
                 "p_method_agrees": bool(r.p_method_agrees),
                 "p_method_mach": self.p_method.get(side, {}).get("mach"),
-                "nominal_mach": _f(self.nominal_mach),
+                "nominal_mach": json_float(self.nominal_mach, inf_as=None),
                 "contains_nominal": self.contains_nominal,
                 "within_mach_range": bool(r.point is not None and r.point.within_range),
-                "mach_range_upper": None if self.mach_range is None else _f(self.mach_range[1]),
+                "mach_range_upper": None if self.mach_range is None else json_float(self.mach_range[1], inf_as=None),
             }
             if "fuel" in wc:
                 col["worst_fuel_lb_per_tank"] = float(wc["fuel"])
@@ -110,7 +106,7 @@ class RobustRow:
             "state": self.state,
             "fuel_lb_per_tank": self.fuel_lb,
             "parameters": self.parameters,
-            "nominal_mach": _f(self.nominal_mach),
+            "nominal_mach": json_float(self.nominal_mach, inf_as=None),
             "lowest": self.lowest.to_dict(),
             "highest": self.highest.to_dict(),
             "p_method": self.p_method,
@@ -141,7 +137,8 @@ def certified_cells(r) -> dict:
     if r.certified:
         bound = r.lower_bound if r.side == "lowest" else r.upper_bound
     gap = None if bound is None or not reached else 100 * abs(reached / bound - 1)
-    return {"mach_certified_bound": _f(bound), "mach_reached": _f(reached), "certified_gap_percent": _f(gap)}
+    return {"mach_certified_bound": json_float(bound, inf_as=None), "mach_reached": json_float(reached, inf_as=None),
+            "certified_gap_percent": json_float(gap, inf_as=None)}
 
 
 def p_method_mach(ctx, case, structural, values, altitude_m=None, base=None):
@@ -243,8 +240,8 @@ def robust_bounds(ctx: StudyContext, *, altitude_m=None, progress: bool = False)
             m = p_method_mach(ctx, case, sts, res.worst_case, alt, base=None if bm is case.modal else bm)
             ref = res.point.value if res.point is not None else None
             pm[side] = {
-                "mach": _f(m),
-                "lft_mach": _f(ref),
+                "mach": json_float(m, inf_as=None),
+                "lft_mach": json_float(ref, inf_as=None),
                 "difference_percent": None if m is None or ref is None else 100 * (m / ref - 1),
             }
         lo_v = lowest.point.value if lowest.point is not None else np.inf

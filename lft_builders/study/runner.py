@@ -56,10 +56,6 @@ __all__ = [
 ]
 
 
-def _f(x):
-    """JSON-safe float, None for NaN and infinities."""
-    return json_float(x, inf_as=None)
-
 
 
 def _fp_dict(fp):
@@ -97,10 +93,10 @@ class NominalComparison:
             if self.pk_sweep is None
             else {
                 "method": self.pk_sweep.method,
-                "mach": [_f(x) for x in self.pk_sweep.mach],
+                "mach": [json_float(x, inf_as=None) for x in self.pk_sweep.mach],
                 "mode_names": list(self.pk_sweep.mode_names),
-                "damping_g": [[_f(x) for x in r] for r in self.pk_sweep.damping_g],
-                "frequency_hz": [[_f(x) for x in r] for r in self.pk_sweep.frequency_hz],
+                "damping_g": [[json_float(x, inf_as=None) for x in r] for r in self.pk_sweep.damping_g],
+                "frequency_hz": [[json_float(x, inf_as=None) for x in r] for r in self.pk_sweep.frequency_hz],
             },
         }
 
@@ -139,7 +135,7 @@ def nominal_comparison(ctx: StudyContext, *, altitude_m=None, lft: bool = True) 
         pk = pk_method(case.modal, tab, case.speeds_mps, rho_kgm3=rho, mach=ms)
         pp = p_method(case.modal, r, case.speeds_mps, rho_kgm3=rho, mach=ms)
         p_at[ms] = (pp.flutter, r)
-        row = {"selected_mach": _f(ms)}
+        row = {"selected_mach": json_float(ms, inf_as=None)}
         for nm, res in (("pk", pk), ("p", pp)):
             fp = res.flutter
             row[f"{nm}_tas_mps"] = None if fp is None else fp.speed_mps
@@ -158,7 +154,7 @@ def nominal_comparison(ctx: StudyContext, *, altitude_m=None, lft: bool = True) 
                 "method": "p-method (RFA)",
                 "q_pa": fp0.q_pa,
                 "speed_mps": fp0.speed_mps,
-                "selected_mach": _f(ms0),
+                "selected_mach": json_float(ms0, inf_as=None),
                 "frequency_hz": fp0.frequency_hz,
             }
         )
@@ -182,7 +178,7 @@ def nominal_comparison(ctx: StudyContext, *, altitude_m=None, lft: bool = True) 
                         else "q-LFT, exact (dq in the apparent mass)",
                         "q_pa": None if pt is None else pt.value,
                         "speed_mps": fp0.speed_mps,
-                        "selected_mach": _f(ms0),
+                        "selected_mach": json_float(ms0, inf_as=None),
                         "frequency_hz": None if pt is None else pt.frequency_hz,
                         "verified": None if pt is None else pt.verified,
                         "repetition": flt.repetition_after["q"],
@@ -322,8 +318,8 @@ def _mu_at_critical(ctx, row) -> dict | None:
         "state": row.state,
         "omega_rad_s": sw.omega.tolist(),
         "frequency_hz": (sw.omega / (2 * np.pi)).tolist(),
-        "mu_upper": [_f(x) for x in sw.upper],
-        "mu_lower": [_f(x) for x in sw.lower],
+        "mu_upper": [json_float(x, inf_as=None) for x in sw.upper],
+        "mu_lower": [json_float(x, inf_as=None) for x in sw.lower],
         "flutter_omega_rad_s": w0,
     }
 
