@@ -325,7 +325,7 @@ def _assemble(kind, flight_param, model, betas, b, coef_poly, q_poly, qbv_poly, 
     after = dict(zip(plant["names"], plant["sizes"]))
     structure = BlockStructure([RealScalar(nm, int(sz)) for nm, sz in zip(plant["names"], plant["sizes"])])
     params = {fname: flight_param}
-    params.update({sp.name: sp.parameter() for sp in structural})
+    params.update({sp.name: sp.parameter for sp in structural})
     nw = int(sum(plant["sizes"]))
     c_y = np.zeros((n, nx))
     c_y[:, :n] = np.eye(n)

@@ -1,6 +1,6 @@
 """Structural parameters of the flutter LFTs: named real parameters affine in M, C, K.
 
-Split out of :mod:`lft_builders.robust.lfts` (which re-exports every name here). Each parameter is a
+Used by the LFT builders of :mod:`lft_builders.robust.lfts`. Each parameter is a
 :class:`StructuralParameter` with a physical range; the LFT builders pull it out into a repeated
 real block (the mass matrix through the inverse, exactly):
 
@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lft_builders.modal import ModalModel
+from mulft.parameters import Parameter
 
 __all__ = [
     "StructuralParameter",
@@ -39,12 +40,22 @@ class StructuralParameter:
 
     (``M`` enters the state matrix through its inverse). Build with :func:`mass_parameter`,
     :func:`store_mass_parameter`, :func:`damping_parameter`, :func:`stiffness_parameter`.
+
+    Attributes
+    ----------
+    parameter : mulft.Parameter
+        The real parameter (name, nominal, range) that becomes the repeated real block; ``name``,
+        ``nominal``, ``lower``, ``upper``, ``center`` and ``radius`` read from it.
+    unit : str
+        Unit of the physical value (``"kg"``, ``"lb"``, ``"g"``, ``"%"``).
+    dM, dC, dK : ndarray or None
+        Change of the modal mass, damping and stiffness matrices per unit of ``p`` (n x n);
+        at least one is given.
+    description : str
+        One line saying what the parameter changes.
     """
 
-    name: str
-    nominal: float
-    lower: float
-    upper: float
+    parameter: Parameter
     unit: str
     dM: np.ndarray | None = None
     dC: np.ndarray | None = None
@@ -52,30 +63,40 @@ class StructuralParameter:
     description: str = ""
 
     def __post_init__(self):
-        if not isinstance(self.name, str) or not self.name:
-            raise ValueError(f"parameter name must be a non-empty string, got {self.name!r}")
-        lo, hi, nom = float(self.lower), float(self.upper), float(self.nominal)
-        if not (np.isfinite(lo) and np.isfinite(hi) and np.isfinite(nom)) or not lo < hi:
-            raise ValueError(f"parameter {self.name!r}: need finite lower < upper, got [{lo}, {hi}]")
-        if not lo - 1e-12 * max(abs(lo), abs(hi)) <= nom <= hi + 1e-12 * max(abs(lo), abs(hi)):
-            raise ValueError(f"parameter {self.name!r}: nominal {nom} outside [{lo}, {hi}]")
-        self.lower, self.upper, self.nominal = lo, hi, nom
+        if not isinstance(self.parameter, Parameter):
+            raise TypeError(f"parameter must be a mulft.Parameter, got {type(self.parameter).__name__}")
         if all(m is None for m in (self.dM, self.dC, self.dK)):
             raise ValueError(f"parameter {self.name!r} changes none of M, C, K")
 
     @property
+    def name(self) -> str:
+        """Block name."""
+        return self.parameter.name
+
+    @property
+    def nominal(self) -> float:
+        """Nominal physical value."""
+        return self.parameter.nominal
+
+    @property
+    def lower(self) -> float:
+        """Lowest physical value."""
+        return self.parameter.lower
+
+    @property
+    def upper(self) -> float:
+        """Highest physical value."""
+        return self.parameter.upper
+
+    @property
     def center(self) -> float:
-        return 0.5 * (self.lower + self.upper)
+        """Centre of the range (the LFT is built about it)."""
+        return self.parameter.center
 
     @property
     def radius(self) -> float:
-        return 0.5 * (self.upper - self.lower)
-
-    def parameter(self):
-        """The :class:`mulft.Parameter` of this block."""
-        from mulft import Parameter
-
-        return Parameter(self.name, self.nominal, self.lower, self.upper)
+        """Half-width of the range."""
+        return self.parameter.radius
 
     def _check(self, n):
         for nm in ("dM", "dC", "dK"):
@@ -129,7 +150,7 @@ def mass_parameter(name: str, delta_matrix, lower: float, upper: float, nominal:
         raise ValueError(f"delta_matrix must be a finite square matrix, got shape {dm.shape}")
     if np.max(np.abs(dm - dm.T)) > 1e-10 * max(np.max(np.abs(dm)), 1e-300):
         raise ValueError("delta_matrix must be symmetric")
-    return StructuralParameter(name, nominal, lower, upper, unit, dM=dm,
+    return StructuralParameter(Parameter(name, nominal, lower, upper), unit, dM=dm,
                                description="generalised mass change (through the inverse)")
 
 
@@ -152,7 +173,7 @@ def store_mass_parameter(name: str, modal_displacement, lower: float, upper: flo
         if th.shape != phi.shape:
             raise ValueError("modal_rotation must have one entry per mode, like modal_displacement")
         dm = dm + float(radius_of_gyration_m) ** 2 * np.outer(th, th)
-    return StructuralParameter(name, nominal, lower, upper, "kg", dM=dm,
+    return StructuralParameter(Parameter(name, nominal, lower, upper), "kg", dM=dm,
                                description="point mass, modal effect m (phi phi^T + rg^2 theta theta^T)")
 
 
@@ -168,7 +189,7 @@ def damping_parameter(model: ModalModel, name: str = "damping", lower: float = 0
     d = np.sqrt(np.clip(np.diag(model.K) * np.diag(model.M), 0, None)) * mask
     if not np.any(d > 0):
         raise ValueError("damping_parameter: the chosen modes have zero stiffness (rigid modes)")
-    return StructuralParameter(name, lower if nominal is None else nominal, lower, upper, "g",
+    return StructuralParameter(Parameter(name, lower if nominal is None else nominal, lower, upper), "g",
                                dC=np.diag(d), description=f"structural damping g on modes "
                                f"{[model.names[i] for i in np.flatnonzero(mask)]}")
 
@@ -184,6 +205,6 @@ def stiffness_parameter(model: ModalModel, name: str = "stiffness", percent=10.0
     pr = np.atleast_1d(np.asarray(percent, dtype=float))
     lo, hi = (-abs(pr[0]), abs(pr[0])) if pr.size == 1 else (float(pr[0]), float(pr[1]))
     dk = (mask[:, None] * model.K * mask[None, :]) / 100.0
-    return StructuralParameter(name, nominal, lo, hi, "%", dK=dk,
+    return StructuralParameter(Parameter(name, nominal, lo, hi), "%", dK=dk,
                                description=f"stiffness change on modes "
                                f"{[model.names[i] for i in np.flatnonzero(mask)]}")
