@@ -25,11 +25,13 @@ import time
 import numpy as np
 
 from lft_builders.robust import lfts
+from lft_builders.robust.parameters import stiffness_parameter, store_mass_parameter
 from lft_builders.aero.table import GAFTable
 from lft_builders.aero.theodorsen import strip_theory_gaf
 from lft_builders.flutter import p_method
 from lft_builders.robust.nominal import nominal_margin, p_method_scan
-from lft_builders.robust.margin import brute_force_margins, robust_flutter_margin
+from lft_builders.robust.margin import robust_flutter_margin
+from lft_builders.robust.nominal import brute_force_margins
 from lft_builders.aero.rfa import RFA, fit_roger
 from lft_builders.structure import goland_wing
 
@@ -45,8 +47,8 @@ def goland(n_modes, betas, machs):
 
 
 def structural(mm):
-    return [lfts.stiffness_parameter(mm, "stiffness", 10),
-            lfts.store_mass_parameter("store", mm.mode_shapes["plunge_m"][:, -1], 0.0, 20.0, nominal=10.0)]
+    return [stiffness_parameter(mm, "stiffness", 10),
+            store_mass_parameter("store", mm.mode_shapes["plunge_m"][:, -1], 0.0, 20.0, nominal=10.0)]
 
 
 class PolynomialRFA(RFA):

@@ -40,7 +40,8 @@ import numpy as np
 
 def build(fuel_lb: float, damping_lower: float):
     """``(flt, start, search_result)`` of one robust row."""
-    from lft_builders.robust.lfts import damping_parameter, mach_lft
+    from lft_builders.robust.lfts import mach_lft
+    from lft_builders.robust.parameters import damping_parameter
     from lft_builders.robust.margin import robust_flutter_margin
     from lft_builders.modal import ModalModel
     from lft_builders.study.context import StudyContext, structural_parameters

@@ -55,7 +55,8 @@ class FlutterEvaluator:
     Examples
     --------
     >>> from lft_builders.cases.registry import load_case
-    >>> from lft_builders.robust.lfts import mach_lft, stiffness_parameter
+    >>> from lft_builders.robust.lfts import mach_lft
+    >>> from lft_builders.robust.parameters import stiffness_parameter
     >>> c = load_case("typical-section")
     >>> flt = mach_lft(c.modal, c.rfa(), mach=0.3, mach_range=(0.1, 0.6), altitude_m=0.0,
     ...                structural=[stiffness_parameter(c.modal, percent=10)])

@@ -21,13 +21,12 @@ Builders
   ``frozen_apparent_mass=True`` keeps ``q0`` there (the paper's Eq. 30 with ``dq = 0``).
 * :func:`mach_lft`: Mach at a fixed altitude (the paper's Eq. 20-29): ``q = rho a^2 Ma^2 / 2`` and
   ``b/V = b/(a Ma)`` exact, RFA coefficient matrices fitted per element as polynomials in Mach
-  (:func:`fit_mach_polynomials` in :mod:`lft_builders.robust.mach_fit`, re-exported here; order
+  (:func:`lft_builders.robust.mach_fit.fit_mach_polynomials`; order
   selectable, fit error reported; common lag roots).
 * :func:`speed_lft`: true airspeed at a fixed density (RFA at one Mach).
-* Structural parameters (combinable with each of them; defined in
-  :mod:`lft_builders.robust.parameters`, re-exported here): :func:`mass_parameter`,
-  :func:`store_mass_parameter` (mass through the inverse), :func:`damping_parameter` (additive
-  structural damping ``g``), :func:`stiffness_parameter` (+- percent on all or chosen modes).
+* Structural parameters (combinable with each of them), from :mod:`lft_builders.robust.parameters`:
+  ``mass_parameter``, ``store_mass_parameter`` (mass through the inverse), ``damping_parameter``
+  (additive structural damping ``g``), ``stiffness_parameter`` (+- percent on all or chosen modes).
 
 Examples
 --------
@@ -52,28 +51,10 @@ import numpy as np
 from lft_builders.atmosphere import KNOT_MPS, RHO0_KGM3, isa
 from lft_builders.robust import lft_core as core
 from mulft.descriptor import descriptor_closed_a, descriptor_plant, reduce_blocks
-from lft_builders.robust.mach_fit import (  # noqa: F401 - re-exported (public API of this module)
-    MachPolynomialFit,
-    fit_mach_polynomials,
-    single_mach_coefficients,
-)
+from lft_builders.robust.mach_fit import MachPolynomialFit, fit_mach_polynomials, single_mach_coefficients
 from lft_builders.modal import ModalModel
-from lft_builders.robust.parameters import (  # noqa: F401 - re-exported (public API of this module)
-    StructuralParameter,
-    damping_parameter,
-    mass_parameter,
-    stiffness_parameter,
-    store_mass_parameter,
-)
 
 __all__ = [
-    "MachPolynomialFit",
-    "fit_mach_polynomials",
-    "StructuralParameter",
-    "mass_parameter",
-    "store_mass_parameter",
-    "damping_parameter",
-    "stiffness_parameter",
     "FlutterLFT",
     "dynamic_pressure_lft",
     "mach_lft",

@@ -36,7 +36,7 @@ first onset, or anything outside the LFT's (and the Mach fit's) range. When that
 a set that is stable again at ``U`` after a hump mode), ``upper_bound = inf`` and
 ``certified=False``.
 
-:func:`brute_force_margins` evaluates the p-method on a grid (or the corners) of the structural
+:func:`lft_builders.robust.nominal.brute_force_margins` evaluates the p-method on a grid (or the corners) of the structural
 box: the independent cross-check that the robust bound is never optimistic.
 """
 
@@ -50,19 +50,14 @@ import numpy as np
 from mulft.serialize import json_float
 
 from lft_builders.robust.evaluator import FlutterEvaluator, search_extreme
-from lft_builders.robust.nominal import BruteForceResult, MarginPoint, brute_force_margins, p_method_scan
+from lft_builders.robust.nominal import MarginPoint, p_method_scan
 from lft_builders.robust.certificates import (
-    StableBoxCertificate,
     certify_highest,
-    certify_stable_box,
     certify_stable_from,
-    certify_unstable_everywhere,
 )
 from mulft.real.boxes import guarded_cover
 
-__all__ = ["RobustFlutterMargin", "robust_flutter_margin", "robust_flutter_range", "FlutterEvaluator",
-           "BruteForceResult", "brute_force_margins", "certify_stable_from", "certify_unstable_everywhere",
-           "certify_stable_box", "StableBoxCertificate"]
+__all__ = ["RobustFlutterMargin", "robust_flutter_margin", "robust_flutter_range"]
 
 
 
@@ -216,7 +211,8 @@ def robust_flutter_margin(flt, *, side: str = "lowest", start: float | None = No
     Examples
     --------
     >>> from lft_builders.cases.registry import load_case
-    >>> from lft_builders.robust.lfts import mach_lft, stiffness_parameter
+    >>> from lft_builders.robust.lfts import mach_lft
+    >>> from lft_builders.robust.parameters import stiffness_parameter
     >>> c = load_case("typical-section")
     >>> flt = mach_lft(c.modal, c.rfa(), mach=0.3, mach_range=(0.1, 0.6), altitude_m=0.0,
     ...                structural=[stiffness_parameter(c.modal, percent=10)])
@@ -330,7 +326,8 @@ def robust_flutter_range(flt, *, start: float | None = None, certify: bool = Tru
     Examples
     --------
     >>> from lft_builders.cases.registry import load_case
-    >>> from lft_builders.robust.lfts import mach_lft, stiffness_parameter
+    >>> from lft_builders.robust.lfts import mach_lft
+    >>> from lft_builders.robust.parameters import stiffness_parameter
     >>> c = load_case("typical-section")
     >>> flt = mach_lft(c.modal, c.rfa(), mach=0.3, mach_range=(0.1, 0.6), altitude_m=0.0,
     ...                structural=[stiffness_parameter(c.modal, percent=10)])

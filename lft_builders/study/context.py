@@ -195,7 +195,7 @@ def structural_parameters(robust, case, fuel_lb):
     -------
     (list of StructuralParameter, list of str)
     """
-    from lft_builders.robust.lfts import damping_parameter, mass_parameter, stiffness_parameter
+    from lft_builders.robust.parameters import damping_parameter, mass_parameter, stiffness_parameter
 
     r = robust
     out, notes = [], []

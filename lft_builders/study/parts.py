@@ -217,7 +217,7 @@ def robust_bounds(ctx: StudyContext, *, altitude_m=None, progress: bool = False)
             # centre (the heavy-store paper's Table 3 found its extremes on the corners);
             # "pattern" refines the best corner. Both ends share one evaluator: the corners are
             # screened by the p-method once and the exact crossing runs only where it decides an
-            # extreme (lft_builders.robust.margin.FlutterEvaluator).
+            # extreme (lft_builders.robust.evaluator.FlutterEvaluator).
             lowest, highest = robust_flutter_range(
                 flt,
                 start=lo,
@@ -298,7 +298,7 @@ def fuel_sweep(ctx: StudyContext, *, altitude_m=None, lft: bool = True, progress
         With the ``lft_mach``, ``p_method_mach``, ``pk_mach`` and ``basis_lb`` columns.
     """
     from lft_builders.flutter import p_method, pk_method
-    from lft_builders.robust.lfts import mass_parameter
+    from lft_builders.robust.parameters import mass_parameter
     from lft_builders.robust.nominal import nominal_margin
 
     alt = ctx.altitude(altitude_m)

@@ -23,10 +23,12 @@ import numpy as np
 import pytest
 
 from lft_builders.robust import lfts
+from lft_builders.robust.parameters import stiffness_parameter, store_mass_parameter
 from lft_builders.aero.table import GAFTable
 from lft_builders.aero.theodorsen import strip_theory_gaf
 from lft_builders.robust.nominal import nominal_margin, p_method_scan
-from lft_builders.robust.margin import brute_force_margins, robust_flutter_margin
+from lft_builders.robust.margin import robust_flutter_margin
+from lft_builders.robust.nominal import brute_force_margins
 from lft_builders.aero.rfa import RFA, fit_roger
 from lft_builders.structure import goland_wing
 
@@ -121,8 +123,8 @@ def test_goland_mach_match_point_equals_mach_fitted_p_method(goland4):
 
 def _robust_lft(mm, rfa, mach_range=(0.3, 0.6)):
     tip = mm.mode_shapes["plunge_m"][:, -1]  # modal displacement at the tip
-    sp = [lfts.stiffness_parameter(mm, "stiffness", 10),
-          lfts.store_mass_parameter("store", tip, 0.0, 20.0, nominal=10.0)]
+    sp = [stiffness_parameter(mm, "stiffness", 10),
+          store_mass_parameter("store", tip, 0.0, 20.0, nominal=10.0)]
     return lfts.mach_lft(mm, rfa, mach=mach_range[0], mach_range=mach_range, altitude_m=0.0, structural=sp)
 
 
@@ -176,7 +178,7 @@ def test_goland_unstable_everywhere_refuses_a_false_claim(robust2):
     """Just below the reached highest value the worst-case set is still stable (direct model):
     the certificate must not claim that every set is unstable there (it did before the guard band
     on the frequency intervals, on the typical section)."""
-    from lft_builders.robust.margin import certify_unstable_everywhere
+    from lft_builders.robust.certificates import certify_unstable_everywhere
 
     flt, bf = robust2
     wc = bf.argmax

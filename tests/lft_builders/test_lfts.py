@@ -4,6 +4,8 @@ import numpy as np
 import pytest
 
 from lft_builders.robust import lfts
+from lft_builders.robust.mach_fit import fit_mach_polynomials
+from lft_builders.robust.parameters import damping_parameter, mass_parameter, stiffness_parameter, store_mass_parameter
 from lft_builders.aero.table import GAFTable
 from lft_builders.aero.rfa import fit_roger
 
@@ -47,11 +49,11 @@ def test_frozen_differs_from_exact(ts_case):
 
 def test_mach_lft_with_structural_parameters(ts_case):
     ts, mm, rfa = ts_case
-    sp = [lfts.stiffness_parameter(mm, "k_h", 10, modes=[0]),
-          lfts.stiffness_parameter(mm, "k_a", 10, modes=["pitch alpha"]),
-          lfts.mass_parameter("m", np.diag([1.0, 0.0]), -5, 5),
-          lfts.store_mass_parameter("store", [1.0, 0.2], 0.0, 3.0, nominal=1.0),
-          lfts.damping_parameter(mm, "g", 0, 0.03)]
+    sp = [stiffness_parameter(mm, "k_h", 10, modes=[0]),
+          stiffness_parameter(mm, "k_a", 10, modes=["pitch alpha"]),
+          mass_parameter("m", np.diag([1.0, 0.0]), -5, 5),
+          store_mass_parameter("store", [1.0, 0.2], 0.0, 3.0, nominal=1.0),
+          damping_parameter(mm, "g", 0, 0.03)]
     flt = lfts.mach_lft(mm, rfa, mach=0.6, mach_range=(0.3, 0.8), altitude_m=0.0, structural=sp)
     assert flt.repetition_before["mach"] > flt.repetition_after["mach"]
     assert flt.repetition_after["k_h"] == 1 and flt.repetition_after["g"] == 2
@@ -69,7 +71,7 @@ def test_mach_lft_with_structural_parameters(ts_case):
 def test_speed_lft_matches_direct(ts_case):
     ts, mm, rfa = ts_case
     flt = lfts.speed_lft(mm, rfa.at_mach(0.5), density_kgm3=1.225, speed_mps=150.0,
-                         speed_range_mps=(100.0, 250.0), structural=[lfts.stiffness_parameter(mm)])
+                         speed_range_mps=(100.0, 250.0), structural=[stiffness_parameter(mm)])
     for v in (90.0, 170.0, 260.0):
         vals = {"speed": v, "stiffness": -7.0}
         assert _rel(flt.state_matrix(vals), flt.direct_state_matrix(vals)) < 1e-9
@@ -78,12 +80,12 @@ def test_speed_lft_matches_direct(ts_case):
 def test_mach_fit_exact_and_errors():
     mach = np.array([0.3, 0.45, 0.6, 0.75])
     coef = np.stack([np.full((4, 2, 2), 1.0 + 2 * m - m**2) for m in mach])
-    fit = lfts.fit_mach_polynomials((coef, [0.2], 1.0, mach), order=2)
+    fit = fit_mach_polynomials((coef, [0.2], 1.0, mach), order=2)
     assert fit.fit_error < 1e-12
     assert abs(fit.coefficients_at(0.5)[0, 0, 0] - (1 + 1 - 0.25)) < 1e-12
-    assert lfts.fit_mach_polynomials((coef, [0.2], 1.0, mach), order=1).fit_error > 1e-3
+    assert fit_mach_polynomials((coef, [0.2], 1.0, mach), order=1).fit_error > 1e-3
     with pytest.raises(ValueError, match="order 4"):
-        lfts.fit_mach_polynomials((coef, [0.2], 1.0, mach), order=4)
+        fit_mach_polynomials((coef, [0.2], 1.0, mach), order=4)
 
 
 def test_bad_inputs(ts_case):
@@ -96,9 +98,9 @@ def test_bad_inputs(ts_case):
     with pytest.raises(KeyError, match="unknown"):
         flt.state_matrix({"mach": 0.3})
     with pytest.raises(KeyError):
-        lfts.stiffness_parameter(mm, modes=["nope"])
+        stiffness_parameter(mm, modes=["nope"])
     with pytest.raises(ValueError, match="symmetric"):
-        lfts.mass_parameter("m", [[0, 1.0], [0, 0]], 0, 1)
+        mass_parameter("m", [[0, 1.0], [0, 0]], 0, 1)
 
 
 @pytest.mark.slow
@@ -113,7 +115,7 @@ def test_goland_mach_lft_4_modes_4_lags():
     tab = GAFTable(k, Q, strip_theory_gaf(mm, k[:2], n_strips=30).b_ref, machs)
     rfa = fit_roger(tab, betas=[0.05, 0.2, 0.5, 1.0])
     flt = lfts.mach_lft(mm, rfa, mach=0.4, mach_range=(0.3, 0.8), altitude_m=0.0,
-                        structural=[lfts.stiffness_parameter(mm), lfts.mass_parameter(
+                        structural=[stiffness_parameter(mm), mass_parameter(
                             "m", np.eye(4) * 0.01, -1.0, 1.0)])
     rng = np.random.default_rng(3)
     for _ in range(3):

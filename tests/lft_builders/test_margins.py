@@ -4,8 +4,10 @@ import numpy as np
 import pytest
 
 from lft_builders.robust import lfts
+from lft_builders.robust.parameters import damping_parameter, stiffness_parameter
 from lft_builders.robust.nominal import nominal_margin, p_method_scan
-from lft_builders.robust.margin import brute_force_margins, robust_flutter_margin
+from lft_builders.robust.margin import robust_flutter_margin
+from lft_builders.robust.nominal import brute_force_margins
 from lft_builders.aero.rfa import RFA, fit_roger
 from lft_builders.structure.typical_section import TypicalSection
 
@@ -65,8 +67,8 @@ def test_mach_match_point_equals_mach_fitted_p_method(ts_case):
 
 def test_robust_match_point_stiffness_corner(ts_case):
     ts, mm, rfa = ts_case
-    sp = [lfts.stiffness_parameter(mm, "k_h", 10, modes=[0]),
-          lfts.stiffness_parameter(mm, "k_a", 10, modes=[1])]
+    sp = [stiffness_parameter(mm, "k_h", 10, modes=[0]),
+          stiffness_parameter(mm, "k_a", 10, modes=[1])]
     flt = lfts.mach_lft(mm, rfa, mach=0.4, mach_range=(0.3, 0.8), altitude_m=0.0, structural=sp)
     r = robust_flutter_margin(flt, start=0.3, max_evals=5)  # corners + centre
     # expected corner: plunge stiffer, pitch softer (frequencies closer together)
@@ -80,8 +82,8 @@ def test_robust_match_point_stiffness_corner(ts_case):
 @pytest.mark.slow
 def test_robust_highest_flutter_mach(ts_case):
     ts, mm, rfa = ts_case
-    sp = [lfts.stiffness_parameter(mm, "k_h", 10, modes=[0]),
-          lfts.stiffness_parameter(mm, "k_a", 10, modes=[1])]
+    sp = [stiffness_parameter(mm, "k_h", 10, modes=[0]),
+          stiffness_parameter(mm, "k_a", 10, modes=[1])]
     flt = lfts.mach_lft(mm, rfa, mach=0.4, mach_range=(0.3, 0.8), altitude_m=0.0, structural=sp)
     hi = robust_flutter_margin(flt, side="highest", start=0.3, max_evals=5)
     bf = brute_force_margins(flt, points="corners", start=0.3, stop=0.9)
@@ -104,8 +106,8 @@ def test_margin_bad_inputs(ts_case):
 def test_robust_margin_certified_by_mu(ts_case):
     """Certified lower bound <= brute-force p-method worst case <= search upper bound, gap < 1 %."""
     ts, mm, rfa = ts_case
-    sp = [lfts.stiffness_parameter(mm, "k_h", 10, modes=[0]),
-          lfts.stiffness_parameter(mm, "k_a", 10, modes=[1])]
+    sp = [stiffness_parameter(mm, "k_h", 10, modes=[0]),
+          stiffness_parameter(mm, "k_a", 10, modes=[1])]
     flt = lfts.mach_lft(mm, rfa, mach=0.4, mach_range=(0.3, 0.8), altitude_m=0.0, structural=sp)
     r = robust_flutter_margin(flt, start=0.3, max_evals=5)  # certify=True is the default
     bf = brute_force_margins(flt, points=3, start=0.3, stop=0.9)
@@ -120,16 +122,17 @@ def test_robust_margin_certified_by_mu(ts_case):
 
 def _ts_three_params(ts_case):
     _, mm, rfa = ts_case
-    sp = [lfts.stiffness_parameter(mm, "k_h", 10, modes=[0]),
-          lfts.stiffness_parameter(mm, "k_a", 10, modes=[1]),
-          lfts.damping_parameter(mm, lower=0.0, upper=0.03, nominal=0.0)]
+    sp = [stiffness_parameter(mm, "k_h", 10, modes=[0]),
+          stiffness_parameter(mm, "k_a", 10, modes=[1]),
+          damping_parameter(mm, lower=0.0, upper=0.03, nominal=0.0)]
     return lfts.mach_lft(mm, rfa, mach=0.4, mach_range=(0.3, 0.8), altitude_m=0.0, structural=sp)
 
 
 def test_screened_range_equals_all_exact_search_and_brute_force(ts_case):
     """robust_flutter_range (p-method screen, shared cache) picks the same corners and values as
     the all-exact search, with fewer crossings; brute-force p-method on the corners agrees."""
-    from lft_builders.robust.margin import FlutterEvaluator, robust_flutter_range
+    from lft_builders.robust.evaluator import FlutterEvaluator
+    from lft_builders.robust.margin import robust_flutter_range
 
     flt = _ts_three_params(ts_case)
     ev = FlutterEvaluator(flt, start=0.3)
@@ -152,7 +155,7 @@ def test_screened_range_equals_all_exact_search_and_brute_force(ts_case):
 
 
 def test_evaluator_screen_matches_exact_and_reports_unstable_start(ts_case):
-    from lft_builders.robust.margin import FlutterEvaluator
+    from lft_builders.robust.evaluator import FlutterEvaluator
 
     flt = _ts_three_params(ts_case)
     ev = FlutterEvaluator(flt, start=0.3)

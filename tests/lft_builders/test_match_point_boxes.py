@@ -14,15 +14,17 @@ import numpy as np
 import pytest
 
 from lft_builders.robust import lfts
-from lft_builders.robust.margin import brute_force_margins, robust_flutter_margin
+from lft_builders.robust.parameters import stiffness_parameter
+from lft_builders.robust.margin import robust_flutter_margin
+from lft_builders.robust.nominal import brute_force_margins
 from lft_builders.robust.certificates import certify_stable_box, certify_stable_from
 
 
 @pytest.fixture(scope="module")
 def ts2(ts_case):
     _, mm, rfa = ts_case
-    sp = [lfts.stiffness_parameter(mm, "k_h", 10, modes=[0]),
-          lfts.stiffness_parameter(mm, "k_a", 10, modes=[1])]
+    sp = [stiffness_parameter(mm, "k_h", 10, modes=[0]),
+          stiffness_parameter(mm, "k_a", 10, modes=[1])]
     flt = lfts.mach_lft(mm, rfa, mach=0.4, mach_range=(0.3, 0.8), altitude_m=0.0, structural=sp)
     low = robust_flutter_margin(flt, start=0.3, certify=False, max_evals=5)
     return flt, low
