@@ -236,7 +236,7 @@ def _goland(**opts) -> CaseModel:
     tab = strip_theory_gaf(mm, k, theodorsen="exact", n_strips=30)
     tab = _repeat_mach(tab, [0.2, 0.45, 0.7], "incompressible, repeated over Mach")
     ref = {
-        "source": "Goland (1945), strip theory, sea level (DESIGN.md section 7)",
+        "source": "Goland, \"The Flutter of a Uniform Cantilever Wing\" (1945), strip theory, sea level",
         "flutter_speed_mps": 137.0,
         "flutter_omega_rad_s": 70.7,
         "flutter_frequency_hz": 70.7 / (2 * np.pi),
@@ -319,11 +319,12 @@ def _heavy_store(fuel_lb_per_tank=None, aero: str = "auto", **opts) -> CaseModel
     m = heavy_store_wing(fuel)
     tab = heavy_store_gaf(m, aero=aero)
     ref = {
-        "source": "seed 000 (F-16A/B heavy store; the surrogate is tuned to it, not the F-16)",
+        "source": "\"Flutter Analysis for the F-16A/B in Heavy Store Configuration\" (the surrogate is tuned "
+                  "to its published numbers; it is not the F-16)",
         "frequencies_hz": [4.93, 5.35, 7.22, 7.52],
-        "nominal_flutter_mach_seed": 0.70,
-        "fff_flutter_mach_seed": 0.70,
-        "fef_flutter_mach_seed": 0.58,
+        "nominal_flutter_mach_published": 0.70,
+        "fff_flutter_mach_published": 0.70,
+        "fef_flutter_mach_published": 0.58,
     }
     return CaseModel(
         "heavy-store",
@@ -432,7 +433,7 @@ _ENTRIES = (
               aliases=("goland_wing",)),
     CaseEntry("bah", _bah, "BAH wing, NASTRAN OP4 at Mach 0.2 (NASTRAN PK: 394 m/s, 3.18 Hz)"),
     CaseEntry("heavy-store", _heavy_store,
-              "open surrogate of seed 000's F-16 heavy-store wing, DLM Mach 0.4-0.9",
+              "open surrogate of the F-16A/B heavy-store wing (published Fig. 9, Table 3), DLM Mach 0.4-0.9",
               ("fuel_lb_per_tank", "aero"), ("heavy_store",), _LazyFuel(_heavy_store_fuel),
               ("auto", "dlm", "strip")),
     CaseEntry("launcher", _launcher, "open launcher surrogate, piston theory, Mach 2.15 (gust studies)"),

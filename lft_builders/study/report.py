@@ -99,7 +99,7 @@ def _present(cols, key):
 
 
 def table3_text(table3: list[dict]) -> str:
-    """Seed 000 Table 3 layout as text (parameters down, one column per state and side)."""
+    """The published Table 3 layout as text (parameters down, one column per state and side)."""
     if not table3:
         return ""
     rows = [(lab, key, f) for lab, key, f in TABLE3_ROWS if _present(table3, key)]
@@ -119,7 +119,7 @@ def summary_text(result) -> str:
     out = [f"mulft study: {s.title}", f"case {s.case}, altitude {s.altitude_m:g} m", ""]
     nm = result.nominal
     if nm is not None:
-        out.append(f"Nominal comparison ({nm.state}) -- seed Table 1 style")
+        out.append(f"Nominal comparison ({nm.state}) -- published Table 1 style")
         out.append(
             f"  {'sel. Mach':>9} {'p-k KEAS':>9} {'p KEAS':>9} {'p-k TAS':>9} {'p TAS':>9} {'diff %':>7}"
         )
@@ -130,7 +130,7 @@ def summary_text(result) -> str:
                 f"{_fmt(r['p_tas_mps'], '{:.1f}'):>9} {_fmt(r['difference_percent'], '{:+.2f}'):>7}"
             )
         if nm.q_rows or nm.mach_rows:
-            out.append("Seed Table 2 style")
+            out.append("Published Table 2 style")
         for r in nm.q_rows:
             out.append(f"  q_flutter {_fmt(r['q_pa'], '{:10.1f}')} Pa  {r['method']}")
         for r in nm.mach_rows:
@@ -144,7 +144,7 @@ def summary_text(result) -> str:
             )
         out.append("")
     if result.robust:
-        out.append("Robust match-point flutter Mach -- seed Table 3 layout")
+        out.append("Robust match-point flutter Mach -- published Table 3 layout")
         out.append(table3_text(result.table3))
         for r in result.robust:
             for n in r.notes:
@@ -165,7 +165,7 @@ def summary_text(result) -> str:
         out.append("")
     fs = result.fuel_sweep
     if fs is not None:
-        out.append("Flutter Mach vs fuel -- seed Fig. 9 data (None: stable to the top of the Mach range)")
+        out.append("Flutter Mach vs fuel -- published Fig. 9 data (None: stable to the top of the Mach range)")
         out.append(f"  {'fuel lb':>8} {'from FFF':>8} {'state':>5} {'LFT':>7} {'p':>7} {'p-k':>7}")
         for i in range(fs.fuel_lb.size):
             out.append(
@@ -225,7 +225,7 @@ def _table3_png(path, table3):
     tb.auto_set_font_size(False)
     tb.set_fontsize(8)
     tb.scale(1.0, 1.3)
-    ax.set_title("Robust match-point flutter Mach (seed 000 Table 3 layout)", fontsize=9)
+    ax.set_title("Robust match-point flutter Mach (published Table 3 layout)", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=130)
     plt.close(fig)
@@ -291,7 +291,7 @@ def write_report(result, out_dir) -> dict:
         for c in data["table3"]:
             if c.get("mass_perturbation_from_fff_lb") is not None and c.get("mach_flutter") is not None:
                 ax.plot([c["mass_perturbation_from_fff_lb"]], [c["mach_flutter"]], "k*", ms=9)
-        ax.set_title("Flutter Mach vs fuel (seed 000 Fig. 9); stars: Table-3 robust extremes")
+        ax.set_title("Flutter Mach vs fuel (published Fig. 9); stars: Table-3 robust extremes")
         fig.tight_layout()
         fig.savefig(out / "fig9_flutter_mach_vs_fuel.png", dpi=120)
         plt.close(fig)

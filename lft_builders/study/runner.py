@@ -67,7 +67,7 @@ def _fp_dict(fp):
 
 @dataclass
 class NominalComparison:
-    """Seed 000 Tables 1-2 style comparison at the nominal state.
+    """Published Tables 1-2 style comparison at the nominal state.
 
     ``speed_rows``: per selected aerodynamic Mach, p-k and p-method flutter TAS [m/s] and KEAS [kt].
     ``q_rows``: flutter dynamic pressure [Pa] at ``mach_nominal`` by the p-method and the
@@ -173,7 +173,7 @@ def nominal_comparison(ctx: StudyContext, *, altitude_m=None, lft: bool = True) 
                 pt = m.point
                 q_rows.append(
                     {
-                        "method": "q-LFT, apparent mass frozen (seed Eq. 30, dq = 0)"
+                        "method": "q-LFT, apparent mass frozen (published Eq. 30, dq = 0)"
                         if frozen
                         else "q-LFT, exact (dq in the apparent mass)",
                         "q_pa": None if pt is None else pt.value,

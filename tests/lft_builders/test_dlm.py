@@ -4,7 +4,7 @@ References used here (none of them produced by the code under test):
 * Theodorsen's 2-D closed form (own implementation below, Hankel functions from scipy);
 * Helmbold's lift-curve slope formula and Goethert's compressibility rule;
 * exact geometric identities (planform area, mirror image == full-span wing);
-* the Goland wing's published strip-theory flutter point (137 m/s, 70.7 rad/s, DESIGN.md section 7)
+* the Goland wing's published strip-theory flutter point (137 m/s, 70.7 rad/s; Goland 1945)
   with an independent k-method written here.
 """
 

@@ -72,7 +72,7 @@ def test_mu_at_critical_mach_peaks_near_one(result):
 
 def test_summary_and_table3_text(result):
     txt = result.summary()
-    assert "seed Table 1 style" in txt and "Table 3" in txt and "timings" in txt
+    assert "published Table 1 style" in txt and "Table 3" in txt and "timings" in txt
     t3 = table3_text(result.table3)
     assert "stiffness perturbation, %" in t3 and "-10" in t3 and "+10" in t3
     assert table3_text([]) == ""

@@ -81,7 +81,7 @@ COMPARTMENTS = (
 """The three compartments (forward to aft); capacities sum to :data:`FULL_FUEL_LB`."""
 
 DRAIN_ORDER = ("middle", "aft", "forward")
-"""Seed 000's resequenced drain order: middle first, then aft, then forward."""
+"""The resequenced drain order of the published F-16A/B study: middle first, then aft, then forward."""
 
 FUEL_STATES = {"FFF": 2600.0, "FEF": 1300.0, "FEE": 650.0, "EEE": 0.0}
 """The paper's named fuel states [lb per tank]: F = full, E = empty (forward, middle, aft)."""

@@ -258,7 +258,8 @@ class HeavyStoreWing:
 
     def to_dict(self) -> dict:
         return {
-            "case": "heavy_store_wing (open surrogate of seed 000's F-16A/B heavy-store wing)",
+            "case": "heavy_store_wing (open surrogate of the F-16A/B heavy-store wing of 'Flutter Analysis "
+                    "for the F-16A/B in Heavy Store Configuration')",
             "fuel": self.fuel.to_dict(), "params": self.params.to_dict(),
             "n_modes": self.n_modes, "n_elements": self.wing.n_elements,
             "frequencies_hz": self.frequencies_hz().tolist(), "mode_kinds": list(self.mode_kinds),
