@@ -199,6 +199,16 @@ def _cmd_flutter(args) -> int:
 def parse_uncertain(text: str | None) -> dict:
     """``"mass=5,damping=0.03,stiffness=10,fuel=200"`` -> dict of ranges.
 
+    Parameters
+    ----------
+    text : str or None
+        Comma-separated ``name=value`` items (None or empty: no uncertainty).
+
+    Returns
+    -------
+    dict
+        Parameter name -> range.
+
     ``mass`` [+- %], ``stiffness`` [+- %], ``fuel`` [+- lb, heavy store], ``damping`` = upper g
     (range [0, g]) or ``lo:hi``.
 
@@ -384,6 +394,12 @@ def _cmd_demo(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``mulft`` argument parser with its subcommands (cases, flutter, margin, study, ...).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+    """
     p = argparse.ArgumentParser(
         prog="mulft",
         description="Robust flutter analysis: mu on LFT models, aeroelastic LFT builders.",
@@ -444,6 +460,18 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the ``mulft`` command line.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments without the program name (default: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        Exit status: 0 on success, 2 on a bad input (the error is printed to stderr).
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):

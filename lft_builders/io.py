@@ -52,7 +52,15 @@ def _fmt(path) -> str:
 
 
 def save(path, obj) -> None:
-    """Save a GAFTable, ModalModel or RFA to ``path`` (``.npz`` or ``.mat``)."""
+    """Save a GAFTable, ModalModel or RFA to ``path`` (``.npz`` or ``.mat``).
+
+    Parameters
+    ----------
+    path : str
+        Output file; the extension (``.npz`` or ``.mat``) chooses the format.
+    obj : GAFTable, ModalModel or RFA
+        The object to save (its type is stored as the file's ``kind``).
+    """
     ext = _fmt(path)
     d = _pack(obj)
     if ext == ".npz":
@@ -77,6 +85,15 @@ def _names(v):
 
 def load(path):
     """Load what :func:`save` wrote (the object type comes from the file's ``kind``).
+
+    Parameters
+    ----------
+    path : str
+        A ``.npz`` or ``.mat`` file written by :func:`save`.
+
+    Returns
+    -------
+    GAFTable, ModalModel or RFA
 
     Raises
     ------

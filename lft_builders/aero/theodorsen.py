@@ -110,6 +110,11 @@ def theodorsen_jones(k):
 
     Exact at ``k = 0`` (``C = 1``) and as ``k -> inf`` (``C = 1/2``); error below ~2 % in between.
 
+    Parameters
+    ----------
+    k : float or array_like
+        Reduced frequency ``k = omega b / V`` (b: semichord) [-].
+
     Examples
     --------
     >>> theodorsen_jones(0.0)
@@ -125,6 +130,11 @@ def theodorsen_hodges_pierce(k):
     """Hodges & Pierce's textbook approximation ``(0.01365 + 0.2808ik - k^2/2)/(0.01365 + 0.3455ik - k^2)``.
 
     This is the C(k) behind the book's typical-section flutter answer (U_F = 2.170 b omega_theta).
+
+    Parameters
+    ----------
+    k : float or array_like
+        Reduced frequency ``k = omega b / V`` (b: semichord) [-].
 
     Examples
     --------
@@ -144,6 +154,13 @@ _C_FUNCS = {"exact": theodorsen_function, "jones": theodorsen_jones, "hp": theod
 def theodorsen_c(k, method: str = "exact"):
     """Theodorsen's function by name: ``method`` in ``("exact", "jones", "hp")``.
 
+    Parameters
+    ----------
+    k : float or array_like
+        Reduced frequency ``k = omega b / V`` (b: semichord) [-].
+    method : {"exact", "jones", "hp"}
+        Bessel-function formula, R.T. Jones' approximation or Hodges & Pierce's.
+
     Examples
     --------
     >>> abs(theodorsen_c(5.0, "jones") - theodorsen_c(5.0, "exact")) < 0.01
@@ -160,6 +177,11 @@ def theodorsen_c(k, method: str = "exact"):
 
 def prandtl_glauert_factor(mach: float | None) -> float:
     """Compressibility factor ``1 / sqrt(1 - M^2)`` (1 for ``mach=None``); subsonic only.
+
+    Parameters
+    ----------
+    mach : float or None
+        Free-stream Mach number, ``0 <= mach < 1`` (None: incompressible).
 
     Examples
     --------

@@ -22,7 +22,10 @@ def mac(A, B) -> np.ndarray:
 
     Parameters
     ----------
-    A : (n, p) array, B : (n, r) array (complex allowed; 1-D inputs are single vectors)
+    A : (n, p) array
+        First set of vectors as columns (complex allowed; a 1-D input is a single vector).
+    B : (n, r) array
+        Second set of vectors, same row count as ``A``.
 
     Returns
     -------
@@ -48,10 +51,14 @@ def match_roots(prev_vals, prev_vecs, vals, vecs, *, weight: float = 1.0, scale=
 
     Parameters
     ----------
-    prev_vals : (m,) complex, prev_vecs : (n, m)
-        Tracked roots (or predictions of them) and their mode-shape vectors.
-    vals : (r,) complex, vecs : (n, r)
-        Candidates (r >= m).
+    prev_vals : (m,) complex
+        Tracked roots (or predictions of them) [rad/s].
+    prev_vecs : (n, m) complex
+        Their mode-shape vectors (columns).
+    vals : (r,) complex
+        Candidate roots (r >= m) [rad/s].
+    vecs : (n, r) complex
+        Their mode-shape vectors (columns).
     weight : float
         Weight of the eigenvalue distance against the MAC term.
     scale : float, optional

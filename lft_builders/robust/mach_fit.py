@@ -100,6 +100,10 @@ class MachPolynomialFit:
 
     Attributes
     ----------
+    center : float
+        Middle of the fitted Mach range (the ``t = 0`` point).
+    scale : float
+        Half-width of the fitted Mach range.
     mach : ndarray
         Mach numbers of the fitted RFA sets.
     order : int

@@ -55,7 +55,13 @@ class MarginPoint:
     Attributes
     ----------
     parameter : str
-        Flight-parameter name; ``value`` its value (Pa, Mach or m/s).
+        Flight-parameter name (``"q_pa"``, ``"mach"`` or ``"speed_mps"``).
+    value : float
+        Flutter value of the flight parameter [Pa, Mach or m/s].
+    delta : dict
+        Normalised values of the LFT's blocks at the point (flight block and structural blocks).
+    eigenvalue : complex
+        The eigenvalue on the imaginary axis at the point [rad/s].
     q_pa, mach, tas_mps, keas, density_kgm3 : float
         Flight condition at the point (``mach`` None when unknown).
     omega_rad_s, frequency_hz : float
@@ -414,6 +420,8 @@ class BruteForceResult:
     lowest, highest : float
     argmin, argmax : dict
         Grid points of the extremes.
+    time_s : float
+        Wall time of the scan [s].
     """
 
     values: list

@@ -141,6 +141,23 @@ def mass_parameter(name: str, delta_matrix, lower: float, upper: float, nominal:
 
     ``delta_matrix`` is the generalised mass per unit of ``p`` (symmetric n x n), e.g. per kg of fuel.
 
+    Parameters
+    ----------
+    name : str
+        Block name.
+    delta_matrix : (n, n) array_like
+        Generalised mass per unit of ``p`` [kg per unit, in modal coordinates], symmetric.
+    lower, upper : float
+        Range of the physical value ``p`` [``unit``].
+    nominal : float
+        Value of ``p`` at which the model's own M holds [``unit``].
+    unit : str
+        Unit of ``p`` (``"kg"``, ``"lb"``, ...).
+
+    Returns
+    -------
+    StructuralParameter
+
     >>> p = mass_parameter("fuel", [[1.0, 0.0], [0.0, 0.0]], -2.0, 2.0)
     >>> p.center, p.radius
     (0.0, 2.0)
@@ -161,6 +178,25 @@ def store_mass_parameter(name: str, modal_displacement, lower: float, upper: flo
 
     A mass ``m`` [kg] at a point with modal displacements ``phi`` (m per unit modal coordinate) and
     modal rotations ``theta`` (rad per unit) adds ``m (phi phi^T + rho_g^2 theta theta^T)``.
+
+    Parameters
+    ----------
+    name : str
+        Block name.
+    modal_displacement : (n,) array_like
+        Displacement of the mass point per unit modal coordinate [m], one per mode.
+    lower, upper : float
+        Range of the point mass [kg].
+    nominal : float
+        Point mass already in the model's M [kg].
+    modal_rotation : (n,) array_like, optional
+        Rotation of the mass point per unit modal coordinate [rad].
+    radius_of_gyration_m : float
+        Radius of gyration of the mass about the point [m] (with ``modal_rotation``).
+
+    Returns
+    -------
+    StructuralParameter
 
     >>> p = store_mass_parameter("store", [0.5, -0.2], 0.0, 100.0, nominal=50.0)
     >>> np.round(p.dM, 3).tolist()
@@ -184,6 +220,23 @@ def damping_parameter(model: ModalModel, name: str = "damping", lower: float = 0
 
     ``C(g) = C0 + g * diag(sqrt(K_jj M_jj))`` on the chosen modes, i.e. a modal damping ratio
     ``zeta = g / 2`` (``g = 0.03`` as in the heavy-store paper's Table 3). Default nominal: ``lower``.
+
+    Parameters
+    ----------
+    model : ModalModel
+        The structure (its M and K give the viscous equivalent).
+    name : str
+        Block name.
+    lower, upper : float
+        Range of the added structural damping ``g`` [-].
+    nominal : float, optional
+        Nominal ``g`` (default ``lower``).
+    modes : sequence of int or str, optional
+        Modes (indices or names) that get the damping (default: all).
+
+    Returns
+    -------
+    StructuralParameter
     """
     mask = _modes_mask(model, modes)
     d = np.sqrt(np.clip(np.diag(model.K) * np.diag(model.M), 0, None)) * mask
@@ -200,6 +253,23 @@ def stiffness_parameter(model: ModalModel, name: str = "stiffness", percent=10.0
 
     ``percent``: ``10`` -> [-10, 10] %, or ``(lo, hi)`` in percent. For a diagonal (modal) K this
     scales the chosen modal stiffnesses; for a coupled K the chosen rows/columns block.
+
+    Parameters
+    ----------
+    model : ModalModel
+        The structure (its K is scaled).
+    name : str
+        Block name.
+    percent : float or (float, float)
+        Range of the stiffness change [%]: ``10`` -> [-10, 10], or ``(lo, hi)``.
+    modes : sequence of int or str, optional
+        Modes (indices or names) whose stiffness changes (default: all).
+    nominal : float
+        Nominal change [%].
+
+    Returns
+    -------
+    StructuralParameter
     """
     mask = _modes_mask(model, modes).astype(float)
     pr = np.atleast_1d(np.asarray(percent, dtype=float))

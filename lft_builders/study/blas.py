@@ -44,6 +44,11 @@ class blas_thread_limit:
     A no-op for ``n=None``, or where no OpenBLAS library is found (other BLAS, other systems).
     The previous thread counts are restored on exit. Not thread-safe (the setting is global).
 
+    Parameters
+    ----------
+    n : int or None
+        Thread count to set inside the ``with`` block (None: leave the libraries as they are).
+
     Examples
     --------
     >>> import numpy as np

@@ -51,6 +51,14 @@ class RobustRow:
         Both worst cases confirmed by the p-method on the same model (``p_method_agrees``).
     contains_nominal : bool
         ``lowest <= nominal_mach <= highest``.
+    notes : list of str
+        Remarks of the run (certification, screening).
+    time_s : float
+        Wall time of the state's two extremes [s].
+    mach_range : tuple of float, optional
+        Mach range of the state's Mach LFT.
+    fuel_capacity_lb : float, optional
+        Full tank of the case [lb per tank] (for the "from FFF" axis).
     """
 
     state: str

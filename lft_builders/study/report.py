@@ -99,7 +99,17 @@ def _present(cols, key):
 
 
 def table3_text(table3: list[dict]) -> str:
-    """The published Table 3 layout as text (parameters down, one column per state and side)."""
+    """The published Table 3 layout as text (parameters down, one column per state and side).
+
+    Parameters
+    ----------
+    table3 : list of dict
+        Table-3 columns, as ``StudyResult.to_dict()["table3"]`` (empty: empty string).
+
+    Returns
+    -------
+    str
+    """
     if not table3:
         return ""
     rows = [(lab, key, f) for lab, key, f in TABLE3_ROWS if _present(table3, key)]
@@ -114,7 +124,17 @@ def table3_text(table3: list[dict]) -> str:
 
 
 def summary_text(result) -> str:
-    """Readable summary of a :class:`lft_builders.study.runner.StudyResult`."""
+    """Readable summary of a :class:`lft_builders.study.runner.StudyResult`.
+
+    Parameters
+    ----------
+    result : StudyResult
+        The study result (its parts that ran are summarised; the others are left out).
+
+    Returns
+    -------
+    str
+    """
     s = result.spec
     out = [f"mulft study: {s.title}", f"case {s.case}, altitude {s.altitude_m:g} m", ""]
     nm = result.nominal
@@ -234,7 +254,17 @@ def _table3_png(path, table3):
 def write_report(result, out_dir) -> dict:
     """Write ``report.json``, CSV tables and PNG plots of a study into ``out_dir`` (created).
 
-    Returns a dict ``{"report": path, "csv": [...], "png": [...]}`` of the files written.
+    Parameters
+    ----------
+    result : StudyResult
+        The study result to write.
+    out_dir : str or path-like
+        Output folder (created with its parents if missing; files in it are overwritten).
+
+    Returns
+    -------
+    dict
+        ``{"report": path, "csv": [...], "png": [...]}`` of the files written.
     """
     import matplotlib
 

@@ -149,7 +149,18 @@ class StudySpec:
 
 
 def load_toml(path) -> dict:
-    """Parse a TOML file with :mod:`tomllib` (Python >= 3.11) or ``tomli`` (3.10)."""
+    """Parse a TOML file with :mod:`tomllib` (Python >= 3.11) or ``tomli`` (3.10).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The TOML file.
+
+    Returns
+    -------
+    dict
+        The parsed tables (raises :class:`StudyFileError` for a missing or invalid file).
+    """
     try:
         import tomllib
     except ModuleNotFoundError:  # pragma: no cover - Python 3.10
@@ -170,7 +181,17 @@ def load_toml(path) -> dict:
 
 
 def load_study(path) -> StudySpec:
-    """Load and validate a study file; raises :class:`StudyFileError` before any computation."""
+    """Load and validate a study file; raises :class:`StudyFileError` before any computation.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The study's TOML file (see the module docstring for its tables).
+
+    Returns
+    -------
+    StudySpec
+    """
     data = load_toml(path)
     try:
         spec = parse_study(data)
@@ -272,7 +293,17 @@ _TABLES = {"study", "model", "nominal", "robust", "fuel_sweep"}
 
 
 def parse_study(data: dict) -> StudySpec:
-    """Validate a parsed study dictionary (see the module docstring) into a :class:`StudySpec`."""
+    """Validate a parsed study dictionary (see the module docstring) into a :class:`StudySpec`.
+
+    Parameters
+    ----------
+    data : dict
+        The study's tables, as parsed from TOML (``[study]`` required).
+
+    Returns
+    -------
+    StudySpec
+    """
     from lft_builders.cases.registry import case_entry, case_names
 
     if not isinstance(data, dict):
