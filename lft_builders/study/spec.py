@@ -154,12 +154,7 @@ def load_toml(path) -> dict:
     Parameters
     ----------
     path : str or path-like
-        The TOML file.
-
-    Returns
-    -------
-    dict
-        The parsed tables (raises :class:`StudyFileError` for a missing or invalid file).
+        The TOML file (a missing or invalid file raises :class:`StudyFileError`).
     """
     try:
         import tomllib
@@ -187,10 +182,6 @@ def load_study(path) -> StudySpec:
     ----------
     path : str or path-like
         The study's TOML file (see the module docstring for its tables).
-
-    Returns
-    -------
-    StudySpec
     """
     data = load_toml(path)
     try:
