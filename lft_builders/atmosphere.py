@@ -39,6 +39,7 @@ __all__ = [
     "T0_K",
     "A0_MPS",
     "geopotential_altitude_m",
+    "pressure_altitude_m",
 ]
 
 # 1976 constants
@@ -359,3 +360,51 @@ def speed_of_sound_mps(altitude_m, *, geopotential: bool = False):
         Whether ``altitude_m`` is geopotential rather than geometric.
     """
     return isa(altitude_m, geopotential=geopotential).speed_of_sound_mps
+
+
+def pressure_altitude_m(pressure_pa, *, geopotential: bool = False):
+    """ISA altitude [m] at which the static pressure is ``pressure_pa`` (inverse of :func:`isa`).
+
+    Geometric altitude by default (``geopotential=True``: geopotential). Below sea level the
+    troposphere law is continued down to -5 km geopotential, as in :func:`isa`.
+
+    Parameters
+    ----------
+    pressure_pa : float or array
+        Static pressure [Pa], within the model's range (about 0.37 Pa to 177.7 kPa).
+    geopotential : bool
+        Return geopotential instead of geometric altitude.
+
+    Returns
+    -------
+    float or ndarray
+
+    Examples
+    --------
+    >>> round(float(pressure_altitude_m(22632.06, geopotential=True)), 1)
+    11000.0
+    >>> round(float(pressure_altitude_m(1.3225 * P0_PA)), 0)  # 15 % EAS at constant Mach from sea level
+    -2421.0
+    """
+    try:
+        p = np.asarray(pressure_pa, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"pressure_pa must be a real number or array, got {pressure_pa!r}") from None
+    if not np.all(np.isfinite(p)):
+        raise ValueError("pressure_pa contains NaN or inf")
+    if np.any(p <= 0):
+        raise ValueError("pressure_pa must be > 0")
+    p_top = _P_BASE[-1]
+    L0 = _LAPSE[0]
+    p_min_alt = P0_PA * (1 + L0 * _H_MIN / T0_K) ** (-G0 / (R_AIR * L0))
+    if np.any(p > p_min_alt * (1 + 1e-12)) or np.any(p < p_top * (1 - 1e-12)):
+        raise ValueError(f"pressure {np.max(p) if np.any(p > p_min_alt) else np.min(p):.6g} Pa is outside "
+                         f"the ISA 1976 model range [{p_top:.4g}, {p_min_alt:.6g}] Pa")
+    # layer index: the last base pressure >= p (bases decrease with altitude); below sea level: layer 0
+    i = np.clip(np.searchsorted(-_P_BASE, -p, side="right") - 1, 0, _LAPSE.size - 1)
+    Tb, Pb, L, Hb = _T_BASE[i], _P_BASE[i], _LAPSE[i], _H_BASE[i]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        H = np.where(L == 0.0, Hb - R_AIR * Tb / G0 * np.log(p / Pb),
+                     Hb + Tb / np.where(L == 0.0, 1.0, L) * ((p / Pb) ** (-R_AIR * L / G0) - 1.0))
+    z = H if geopotential else R0_EARTH_M * H / (R0_EARTH_M - H)
+    return float(z) if np.ndim(z) == 0 and np.ndim(pressure_pa) == 0 else np.asarray(z)

@@ -7,6 +7,7 @@ Subcommands (every one takes ``--json`` for machine-readable output)::
     mulft margin CASE --param q|mach [--uncertain mass=5,damping=0.03,stiffness=10] [--fuel LB]
     mulft study FILE.toml --out DIR               # report.json, CSV tables, PNG plots in DIR
     mulft optimise FILE.toml --out DIR            # flutter-constrained design, Pareto front
+    mulft envelope FILE.toml --out DIR            # flight-envelope flutter clearance per mass case
     mulft demo                                    # the typical-section demo
 
 Errors (unknown case, bad study file, missing file, bad values) print one line naming the problem
@@ -456,6 +457,10 @@ def build_parser() -> argparse.ArgumentParser:
     d = sub.add_parser("demo", help="run the embedded default job (typical-section robust flutter)")
     common(d)
     d.set_defaults(func=_cmd_demo)
+
+    from lft_builders.envelope.command import add_parser as add_envelope_parser
+
+    add_envelope_parser(sub)
     return p
 
 

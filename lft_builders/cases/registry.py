@@ -19,12 +19,15 @@ with the published or independent reference numbers it is checked against:
 ``launcher``       Open launch-vehicle surrogate (:mod:`lft_builders.cases.launcher`, not a published
                    vehicle): 4 free-free elastic modes with frequency ratios 1, 3.58, 4.93, 5.17,
                    first-order piston theory at Mach 2.15, rho = 0.284 kg/m^3; for gust studies.
+``flying-wing``    Open free-free flying-wing surrogate (:mod:`lft_builders.cases.flying_wing`, not
+                   the DLR-F19): rigid heave and pitch plus elastic modes, body-freedom flutter;
+                   mass cases M1-M5. Options ``mass_case``, ``boundary``, ``aero``, ``n_elastic``.
 =================  ==========================================================================
 
 Examples
 --------
 >>> [c["name"] for c in embedded_cases()]
-['typical-section', 'goland', 'bah', 'heavy-store', 'launcher']
+['typical-section', 'goland', 'bah', 'heavy-store', 'launcher', 'flying-wing']
 >>> case = load_case("typical-section")
 >>> case.modal.n_modes, case.table.mach.tolist()
 (2, [0.1, 0.35, 0.6])
@@ -37,6 +40,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from lft_builders.cases.entry import CaseEntry
 
 __all__ = ["CaseModel", "CaseEntry", "case_entry", "embedded_cases", "load_case", "case_names", "fuel_case_names", "bah_data_dir"]
 
@@ -357,56 +362,25 @@ def _launcher(**opts) -> CaseModel:
                      {"betas": [], "drop_a2": True}, {}, lv)
 
 
+def _flying_wing(mass_case: str = "M1", boundary: str = "free", aero: str = "strip", n_elastic: int = 4,
+                 **opts) -> CaseModel:
+    from lft_builders.cases.flying_wing import FlyingWing, flying_wing_gaf
+
+    _no_options("flying-wing", opts)
+    fw = FlyingWing(mass_case, boundary=boundary)
+    mm = fw.modal_model(int(n_elastic))
+    tab = flying_wing_gaf(mm, aero=aero)
+    ref = {"source": "open flying-wing surrogate (not the DLR-F19): BFF of the short period with "
+                     "bending 1 below the clamped wing's classical flutter"}
+    return CaseModel("flying-wing", f"flying-wing surrogate {fw.mass_case} ({fw.label}), {boundary}",
+                     mm, tab, 0.0, 1.225, np.linspace(40.0, 320.0, 57), np.linspace(0.2, 0.9, 36), None, ref,
+                     {"n_lags": 2}, {"mass_case": mass_case, "boundary": boundary, "aero": aero,
+                                     "n_elastic": int(n_elastic), "label": fw.label}, fw)
+
+
 def _no_options(name, opts):
     if opts:
         raise KeyError(f"case {name!r} takes no option(s) {sorted(opts)}")
-
-
-@dataclass(frozen=True)
-class CaseEntry:
-    """One registry entry: how to build a case and what it offers, without building it.
-
-    Parameters
-    ----------
-    name : str
-        Canonical name (``load_case(name)``).
-    build : callable
-        ``build(**options) -> CaseModel``.
-    description : str
-        One-line description.
-    options : tuple of str
-        Build options the case accepts.
-    aliases : tuple of str
-        Other accepted spellings of the name.
-    fuel : object, optional
-        The case's fuel model (module or object with ``FULL_FUEL_LB``, ``NOMINAL_FUEL_LB``,
-        ``segment_bounds(segment)``, ``segment_basis(fuel_lb)``) when the case has stores with tanks.
-    aero_choices : tuple of str
-        Values of the ``aero`` build option (empty: no choice).
-    """
-
-    name: str
-    build: object
-    description: str
-    options: tuple = ()
-    aliases: tuple = ()
-    fuel: object = None
-    aero_choices: tuple = ()
-
-    @property
-    def has_fuel(self) -> bool:
-        """Whether the case has a fuel state."""
-        return self.fuel is not None
-
-    @property
-    def fuel_capacity_lb(self) -> float | None:
-        """Fuel in one full tank [lb] (None: no fuel state)."""
-        return None if self.fuel is None else float(self.fuel.FULL_FUEL_LB)
-
-    @property
-    def nominal_fuel_lb(self) -> float | None:
-        """The case's nominal fuel per tank [lb] (None: no fuel state)."""
-        return None if self.fuel is None else float(self.fuel.NOMINAL_FUEL_LB)
 
 
 def _heavy_store_fuel():
@@ -437,6 +411,9 @@ _ENTRIES = (
               ("fuel_lb_per_tank", "aero"), ("heavy_store",), _LazyFuel(_heavy_store_fuel),
               ("auto", "dlm", "strip")),
     CaseEntry("launcher", _launcher, "open launcher surrogate, piston theory, Mach 2.15 (gust studies)"),
+    CaseEntry("flying-wing", _flying_wing,
+              "open free-free flying-wing surrogate (not the DLR-F19) with body-freedom flutter, mass cases M1-M5",
+              ("mass_case", "boundary", "aero", "n_elastic"), ("flying_wing",), aero_choices=("strip", "dlm")),
 )
 _CASES = {e.name: e for e in _ENTRIES}
 _ALIASES = {a: e.name for e in _ENTRIES for a in e.aliases}

@@ -3,6 +3,10 @@
 Used by :mod:`lft_builders.flutter.pk` (p-k, k) and :mod:`lft_builders.flutter.solvers` (p, matched
 p-k). A branch that carries no aerodynamic force (``q |Q v| < AERO_FREE_TOL |K v|``) is never
 reported as flutter.
+
+Rigid-body modes (free aircraft, 0 Hz) are tracked with an eigenvalue scale of half the lowest
+elastic frequency (:func:`rigid_match_scale`); their crossings through the neutral roots at p = 0
+are dropped by :func:`drop_neutral_rigid`.
 """
 
 from __future__ import annotations
@@ -15,10 +19,12 @@ from lft_builders.aero.table import GAFTable
 from lft_builders.flutter.result import FlutterResult, damping_from_root
 from lft_builders.modal import ModalModel
 
-__all__ = ["AERO_FREE_TOL", "modal_structure", "check_sweep", "flight_conditions", "TableAtMach",
-           "aero_force_ratio", "new_result", "store_root", "crossing_refiner"]
+__all__ = ["AERO_FREE_TOL", "NEUTRAL_TOL", "modal_structure", "check_sweep", "flight_conditions",
+           "TableAtMach", "aero_force_ratio", "new_result", "store_root", "crossing_refiner",
+           "rigid_match_scale", "drop_neutral_rigid"]
 
 AERO_FREE_TOL = 1e-8
+NEUTRAL_TOL = 1e-2  # reduced root |p| b / V below which a rigid-body real root counts as neutral
 
 
 # --------------------------------------------------------------------------------------------------
@@ -68,7 +74,8 @@ def check_sweep(name, values):
     return s
 
 
-def flight_conditions(speeds_mps, rho_kgm3, q_pa, speed_mps, machs, altitude_m, mach, speed_of_sound_mps):
+def flight_conditions(speeds_mps, rho_kgm3, q_pa, speed_mps, machs, altitude_m, mach, speed_of_sound_mps,
+                      path=None):
     """-> (sweep_name, sweep values, cond(s) -> (rho, V, aero Mach or None, reported Mach)).
 
     Parameters
@@ -89,8 +96,20 @@ def flight_conditions(speeds_mps, rho_kgm3, q_pa, speed_mps, machs, altitude_m, 
         Aerodynamic Mach of speed / dynamic-pressure sweeps.
     speed_of_sound_mps : float or None
         Speed of sound [m/s] (overrides the altitude's).
+    path : callable or None
+        Matched flight path ``path(s) -> (rho_kgm3, speed_mps, mach)`` over the sweep values
+        ``speeds_mps`` (e.g. PKNL-style (rho, Mach, V) triplets); the sweep is then named ``"path"``.
     """
-    """-> (sweep_name, sweep values, cond(s) -> (rho, V, aero Mach or None, reported Mach))."""
+    if path is not None:
+        if not callable(path):
+            raise TypeError("path must be callable: sweep value -> (rho_kgm3, speed_mps, mach)")
+        s = check_sweep("path sweep values (speeds_mps)", speeds_mps)
+
+        def cond_path(x):
+            rho, V, ma = (float(v) for v in path(x))
+            return rho, V, ma, ma
+
+        return "path", s, cond_path
     a = None if speed_of_sound_mps is None else float(speed_of_sound_mps)
     rho_alt = None
     if altitude_m is not None:
@@ -273,3 +292,73 @@ def crossing_refiner(res, solve, cond, b, omega_tol):
                 "frequency_hz": w / (2 * np.pi), "k": w * b / V}
 
     return refine
+
+
+# --------------------------------------------------------------------------------------------------
+# rigid-body modes
+# --------------------------------------------------------------------------------------------------
+
+def rigid_match_scale(om, rigid):
+    """Eigenvalue scale of the root matching for rigid-body modes (0 Hz).
+
+    Half the lowest elastic frequency, so that a rigid mode follows its mode shape (e.g. pitch ->
+    the short-period root) rather than the nearest of the neutral roots at p = 0.
+
+    Parameters
+    ----------
+    om : ndarray
+        Natural frequencies [rad/s].
+    rigid : ndarray of bool
+        Which modes are rigid-body modes.
+
+    Returns
+    -------
+    float
+        The scale [rad/s] (1.0 when every mode is rigid).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> rigid_match_scale(np.array([0.0, 0.0, 10.0, 30.0]), np.array([True, True, False, False]))
+    5.0
+    """
+    el = np.asarray(om)[~np.asarray(rigid, dtype=bool)]
+    return 0.5 * float(el.min()) if el.size else 1.0
+
+
+def drop_neutral_rigid(res, rigid, tol=NEUTRAL_TOL):
+    """Drop the 'crossings' of rigid-body modes through their neutral roots (in place).
+
+    A free aircraft has neutral roots at p = 0 (heave displacement; flight-path angle without
+    gravity): their damping is round-off (|g| ~ 1e-8 .. 1e-5, random sign), not divergence, and a
+    rigid branch passing from a real to a complex root near p = 0 is no flutter. A rigid mode's
+    crossing is kept only where its reduced root ``|p| b / V`` exceeds ``tol`` on both sides of the
+    crossing (``unstable_at_start`` is left unchanged). Adds the notes ``rigid_modes`` and
+    ``neutral_rigid_modes`` (rigid branches that stay real and neutral over the whole sweep).
+
+    Parameters
+    ----------
+    res : FlutterResult
+        The swept result with its crossings found.
+    rigid : array_like of bool
+        Which modes are rigid-body modes.
+    tol : float
+        Reduced-root threshold ``|p| b / V`` of a neutral root.
+    """
+    rigid = np.asarray(rigid, dtype=bool)
+    if not np.any(rigid):
+        return
+    pr = np.abs(res.eigenvalue) * res.b_ref / np.where(res.speed_mps > 0, res.speed_mps, np.inf)
+    neutral = [int(m) for m in np.flatnonzero(rigid) if np.nanmax(np.where(
+        np.abs(res.frequency_hz[m]) > 0, np.inf, pr[m])) < tol]
+
+    def keep(pt):
+        if not rigid[pt.mode]:
+            return True
+        i = int(np.clip(np.searchsorted(res.sweep, pt.sweep_value) - 1, 0, res.sweep.size - 2))
+        return bool(min(pr[pt.mode, i], pr[pt.mode, i + 1]) >= tol)
+
+    res.divergence_points = [p for p in res.divergence_points if keep(p)]
+    res.flutter_points = [p for p in res.flutter_points if keep(p)]
+    res.notes["rigid_modes"] = [int(m) for m in np.flatnonzero(rigid)]
+    res.notes["neutral_rigid_modes"] = neutral

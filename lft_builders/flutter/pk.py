@@ -25,6 +25,11 @@ points are the zero crossings of g (negative to positive), interpolated between 
 refined by root finding; a branch that carries no aerodynamic force (``q |Q v| < 1e-8 |K v|``) is
 never reported as flutter. Divergence is a real root crossing zero.
 
+Rigid-body modes (free aircraft, 0 Hz) are tracked with an eigenvalue scale of half the lowest
+elastic frequency (so that, e.g., pitch follows the short-period root), the neutral roots at p = 0
+(heave displacement, flight-path angle) count as one subspace when roots are claimed, and a rigid
+branch's crossings near p = 0 (``|p| b / V < 1e-2``) are dropped as round-off, not divergence.
+
 Examples
 --------
 >>> import numpy as np
@@ -46,13 +51,16 @@ from lft_builders.aero.table import GAFTable
 from lft_builders.flutter.aeroelastic import equivalent_viscous_damping
 from lft_builders.flutter.common import (
     AERO_FREE_TOL,
+    NEUTRAL_TOL,
     TableAtMach,
     aero_force_ratio,
     check_sweep,
     crossing_refiner,
+    drop_neutral_rigid,
     flight_conditions,
     modal_structure,
     new_result,
+    rigid_match_scale,
     store_root,
 )
 from lft_builders.flutter.result import FlutterResult, find_crossings
@@ -67,7 +75,7 @@ __all__ = ["pk_method", "k_method"]
 # --------------------------------------------------------------------------------------------------
 
 def _pk_root(modal, Minv, Gs, Cg, tab, rho, V, mach, b, p0, v0, formulation, tol, max_iter, omega_tol,
-             claimed=()):
+             claimed=(), match_floor=0.0):
     n = modal.n_modes
     q = 0.5 * rho * V * V
     w = max(p0.imag, 0.0)
@@ -92,11 +100,14 @@ def _pk_root(modal, Minv, Gs, Cg, tab, rho, V, mach, b, p0, v0, formulation, tol
         if claimed:  # roots already taken by other modes at this flight condition (one-to-one)
             keep = np.ones(cand.size, dtype=bool)
             for pc, vc in claimed:
-                near = np.abs(cand - pc) <= 1e-3 * max(abs(pc), w_floor)
+                tol_near = 1e-3 * max(abs(pc), w_floor)
+                if match_floor > 0 and abs(pc) * b / V < NEUTRAL_TOL:  # rigid: one neutral subspace
+                    tol_near = max(tol_near, NEUTRAL_TOL * V / b)
+                near = np.abs(cand - pc) <= tol_near
                 keep &= ~(near & (mac(vc, cvec)[0] > 0.95))
             if np.any(keep):
                 cand, cvec = cand[keep], cvec[:, keep]
-        j = match_roots([p_ref], v_ref[:, None], cand, cvec, scale=max(abs(p_ref), w_floor))[0]
+        j = match_roots([p_ref], v_ref[:, None], cand, cvec, scale=max(abs(p_ref), w_floor, match_floor))[0]
         p, v = cand[j], cvec[:, j]
         w_new = max(p.imag, 0.0)
         p_ref, v_ref = p, v
@@ -111,7 +122,7 @@ def _pk_root(modal, Minv, Gs, Cg, tab, rho, V, mach, b, p0, v0, formulation, tol
 def pk_method(modal: ModalModel, table: GAFTable, speeds_mps=None, *, rho_kgm3=None, mach=None,
               q_pa=None, speed_mps=None, machs=None, altitude_m=None, speed_of_sound_mps=None,
               formulation: str = "nastran", tol: float = 1e-7, max_iter: int = 60,
-              refine: bool = True) -> FlutterResult:
+              refine: bool = True, path=None) -> FlutterResult:
     """p-k flutter solution directly on a GAF table (no RFA).
 
     Parameters
@@ -136,6 +147,10 @@ def pk_method(modal: ModalModel, table: GAFTable, speeds_mps=None, *, rho_kgm3=N
     tol, max_iter : convergence of the frequency iteration (relative) and its cap.
     refine : bool
         Refine flutter/divergence crossings by Brent root finding on the sweep variable.
+    path : callable, optional
+        Matched flight path: ``path(s) -> (rho_kgm3, speed_mps, mach)`` for each sweep value
+        ``s`` in ``speeds_mps`` (e.g. equivalent airspeed along a constant-Mach or
+        constant-altitude line); the sweep is then named ``"path"``.
 
     Returns
     -------
@@ -153,12 +168,14 @@ def pk_method(modal: ModalModel, table: GAFTable, speeds_mps=None, *, rho_kgm3=N
     if table.n_modes != modal.n_modes:
         raise ValueError(f"table has {table.n_modes} modes, the modal model {modal.n_modes}")
     name, s, cond = flight_conditions(speeds_mps, rho_kgm3, q_pa, speed_mps, machs, altitude_m, mach,
-                                speed_of_sound_mps)
+                                      speed_of_sound_mps, path)
     n, b = modal.n_modes, table.b_ref
     Minv = np.linalg.inv(modal.M)
     Gs = modal.structural_damping_matrix()
     Cg = equivalent_viscous_damping(modal)
     res = new_result(f"pk-{formulation}", name, s, n, names, b)
+    rigid = om <= omega_tol
+    floor = np.where(rigid, rigid_match_scale(om, rigid), 0.0)
     hist_p = [list(1j * om)]
     vecs = [Phi[:, j].astype(complex) for j in range(n)]
     sols = {}
@@ -172,7 +189,7 @@ def pk_method(modal: ModalModel, table: GAFTable, speeds_mps=None, *, rho_kgm3=N
                 p0 = complex(p0.real, max(p0.imag, 0.0))
             claimed = [sols[(j, i)] for j in range(m)]
             p, v, ok, Qv = _pk_root(modal, Minv, Gs, Cg, tab, rho, V, ma, b, p0, vecs[m], formulation, tol,
-                                    max_iter, omega_tol, claimed)
+                                    max_iter, omega_tol, claimed, floor[m])
             vecs[m] = v
             sols[(m, i)] = (p, v)
             ratio[m, i] = aero_force_ratio(1.0, Qv, modal, v, p)
@@ -187,9 +204,10 @@ def pk_method(modal: ModalModel, table: GAFTable, speeds_mps=None, *, rho_kgm3=N
         p0, v0 = sols[(m, i)]
         claimed = [sols[(j, i)] for j in range(m)] if cond(sv)[1] == cond(res.sweep[i])[1] else ()
         return _pk_root(modal, Minv, Gs, Cg, tab, rho, V, ma, b, p0, v0, formulation, tol, max_iter,
-                        omega_tol, claimed)[0]
+                        omega_tol, claimed, floor[m])[0]
 
     find_crossings(res, refine=crossing_refiner(res, solve, cond, b, omega_tol) if refine else None)
+    drop_neutral_rigid(res, rigid)
     return res
 
 

@@ -33,6 +33,7 @@ from lft_builders.flutter.common import (
     AERO_FREE_TOL,
     aero_force_ratio,
     crossing_refiner,
+    drop_neutral_rigid,
     flight_conditions,
     modal_structure,
     new_result,
@@ -52,8 +53,9 @@ __all__ = ["p_method", "match_point"]
 
 def p_method(modal: ModalModel, rfa: RFA, speeds_mps=None, *, rho_kgm3=None, mach=None, q_pa=None,
              speed_mps=None, machs=None, altitude_m=None, speed_of_sound_mps=None,
-             refine: bool = True) -> FlutterResult:
-    """p-method: eigenvalues of the RFA state-space model over a sweep (same sweeps as :func:`pk_method`).
+             refine: bool = True, path=None) -> FlutterResult:
+    """p-method: eigenvalues of the RFA state-space model over a sweep (same sweeps as :func:`pk_method`,
+    including a matched ``path``).
 
     The tracked roots are the ``n`` aeroelastic modes (lag roots are left out by the tracking);
     structural damping g enters as its viscous equivalent (:mod:`lft_builders.flutter.aeroelastic`).
@@ -73,7 +75,7 @@ def p_method(modal: ModalModel, rfa: RFA, speeds_mps=None, *, rho_kgm3=None, mac
     if not isinstance(rfa, RFA):
         raise TypeError(f"rfa must be an RFA, got {type(rfa).__name__}")
     name, s, cond = flight_conditions(speeds_mps, rho_kgm3, q_pa, speed_mps, machs, altitude_m, mach,
-                                speed_of_sound_mps)
+                                      speed_of_sound_mps, path)
     n, b = modal.n_modes, rfa.b_ref
     Cg = equivalent_viscous_damping(modal)
     res = new_result("p", name, s, n, names, b)
@@ -113,6 +115,7 @@ def p_method(modal: ModalModel, rfa: RFA, speeds_mps=None, *, rho_kgm3=None, mac
         return cand[match_roots([p0], v0[:, None], cand, cvec)[0]]
 
     find_crossings(res, refine=crossing_refiner(res, solve, cond, b, omega_tol) if refine else None)
+    drop_neutral_rigid(res, om <= omega_tol)
     if name in ("speed_mps", "q_pa") and not res.divergence_points:
         _static_divergence(res, modal, rfa, cond, name)
     return res

@@ -153,14 +153,20 @@ class BeamWing:
         return np.linspace(0.0, self.planform.semi_span_m, self.n_elements + 1)
 
     # ------------------------------------------------------------------ FE assembly
-    def fe_matrices(self) -> tuple[np.ndarray, np.ndarray]:
+    def fe_matrices(self, *, clamped: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Assembled mass and stiffness on the free DOFs (root clamped).
 
         DOF order: node 1..n_el, each ``[w (m), w' (rad), phi (rad)]``.
 
+        Parameters
+        ----------
+        clamped : bool
+            ``True`` (default): the root node is clamped (its three DOFs removed). ``False``: the
+            unconstrained matrices on all ``3 (n_el + 1)`` DOFs, node 0 first (free-free models).
+
         Returns
         -------
-        M, K : (3 n_el, 3 n_el) arrays
+        M, K : (3 n_el, 3 n_el) arrays (``3 (n_el + 1)`` square when ``clamped=False``)
         """
         ne = self.n_elements
         nd = 3 * (ne + 1)
@@ -193,7 +199,7 @@ class BeamWing:
         for pm in self.point_masses:
             G, idx = self._point_operator(pm.y_m)
             M[np.ix_(idx, idx)] += G.T @ pm.mass_matrix() @ G
-        return M[3:, 3:], K[3:, 3:]
+        return (M[3:, 3:], K[3:, 3:]) if clamped else (M, K)
 
     def _element_of(self, y):
         ne = self.n_elements
@@ -232,15 +238,18 @@ class BeamWing:
             raise ValueError(f"y_m must lie in [0, {self.planform.semi_span_m}] m, got {y_m!r}")
         return self._point_operator(y)
 
-    def sample(self, Phi_free, y_m):
+    def sample(self, Phi_free, y_m, *, clamped: bool = True):
         """Plunge [m], bending slope [rad] and twist [rad] of free-DOF vectors at span stations.
 
         Parameters
         ----------
         Phi_free : (3 n_elements, n) array
-            Columns in the free-DOF numbering of :meth:`fe_matrices`.
+            Columns in the free-DOF numbering of :meth:`fe_matrices` (``3 (n_elements + 1)`` rows,
+            root node included, when ``clamped=False``).
         y_m : (m,) array
             Span stations [m].
+        clamped : bool
+            Whether ``Phi_free`` is in the clamped numbering (default) or the full one.
 
         Returns
         -------
@@ -254,10 +263,10 @@ class BeamWing:
         ((12, 2), 1.0, 1.0)
         """
         Phi = np.asarray(Phi_free, dtype=float)
-        if Phi.ndim != 2 or Phi.shape[0] != 3 * self.n_elements:
-            raise ValueError(f"Phi_free must have {3 * self.n_elements} rows (3 free DOFs per node), "
-                             f"got shape {Phi.shape}")
-        return self._sample(Phi, self.planform._y(np.atleast_1d(y_m)))
+        rows = 3 * self.n_elements + (0 if clamped else 3)
+        if Phi.ndim != 2 or Phi.shape[0] != rows:
+            raise ValueError(f"Phi_free must have {rows} rows (3 DOFs per node), got shape {Phi.shape}")
+        return self._sample(Phi, self.planform._y(np.atleast_1d(y_m)), clamped=clamped)
 
     def _point_operator(self, y):
         """(3, 6) map from element DOFs to ``[w, w', phi]`` at station y, and the DOF indices."""
@@ -269,9 +278,9 @@ class BeamWing:
         G[2, _TORS] = [1 - xi, xi]
         return G, np.arange(3 * int(e), 3 * int(e) + 6)
 
-    def _sample(self, Phi_free, y):
+    def _sample(self, Phi_free, y, clamped=True):
         """Plunge, slope and twist of free-DOF vectors (columns) at stations y."""
-        full = np.vstack([np.zeros((3, Phi_free.shape[1])), Phi_free])
+        full = np.vstack([np.zeros((3, Phi_free.shape[1])), Phi_free]) if clamped else Phi_free
         e, xi, L = self._element_of(y)
         N, dN, _ = _hermite(xi, L)
         base = 3 * e
