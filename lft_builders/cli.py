@@ -361,6 +361,12 @@ def _cmd_study(args) -> int:
         return run_gust_study_cli(data, args)
     if args.out is None:
         raise ValueError("--out DIR is required for this study")
+    if data.get("study", {}).get("case") == "transonic-wing":  # k-method / mu-k study on tabulated aero
+        from lft_builders.transonic.study import run_transonic_study, summary
+
+        rep = run_transonic_study(data, args.out)
+        _emit(rep, summary(rep) + f"\n\nreport written to {rep['files']['report']}", args.json)
+        return 0
     spec = load_study(args.file)  # validated before any computation
     res = run_study(spec, progress=_progress_enabled(args))
     files = write_report(res, args.out)

@@ -22,12 +22,14 @@ with the published or independent reference numbers it is checked against:
 ``flying-wing``    Open free-free flying-wing surrogate (:mod:`lft_builders.cases.flying_wing`, not
                    the DLR-F19): rigid heave and pitch plus elastic modes, body-freedom flutter;
                    mass cases M1-M5. Options ``mass_case``, ``boundary``, ``aero``, ``n_elastic``.
+``transonic-wing`` Eastep & Olsen (1980) rectangular wing (:mod:`lft_builders.cases.transonic_wing`):
+                   2 assumed modes, Table 1 transonic coefficients at Mach 0.85 / 0.875.
 =================  ==========================================================================
 
 Examples
 --------
 >>> [c["name"] for c in embedded_cases()]
-['typical-section', 'goland', 'bah', 'heavy-store', 'launcher', 'flying-wing']
+['typical-section', 'goland', 'bah', 'heavy-store', 'launcher', 'flying-wing', 'transonic-wing']
 >>> case = load_case("typical-section")
 >>> case.modal.n_modes, case.table.mach.tolist()
 (2, [0.1, 0.35, 0.6])
@@ -378,6 +380,19 @@ def _flying_wing(mass_case: str = "M1", boundary: str = "free", aero: str = "str
                                      "n_elastic": int(n_elastic), "label": fw.label}, fw)
 
 
+def _transonic_wing(frequencies: str = "paper", interpretation: str = "pinned", **opts) -> CaseModel:
+    from lft_builders.cases.transonic_wing import RectangularWing, table1_gaf
+
+    _no_options("transonic-wing", opts)
+    w = RectangularWing.eastep_olsen(frequencies)
+    ref = {"source": "Eastep & Olsen, AIAA J. 18(10), 1980 (Table 1, k-method); Fig. 9 values not in the text",
+           "mass_ratio": 166.28}
+    return CaseModel("transonic-wing", "Eastep-Olsen rectangular wing, tabulated transonic coefficients",
+                     w.modal_model(), table1_gaf(w, interpretation), None, w.rho_kgm3(),
+                     np.linspace(40.0, 200.0, 41), None, 0.85, ref, {"n_lags": 2},
+                     {"frequencies": frequencies, "interpretation": interpretation}, w)
+
+
 def _no_options(name, opts):
     if opts:
         raise KeyError(f"case {name!r} takes no option(s) {sorted(opts)}")
@@ -414,6 +429,9 @@ _ENTRIES = (
     CaseEntry("flying-wing", _flying_wing,
               "open free-free flying-wing surrogate (not the DLR-F19) with body-freedom flutter, mass cases M1-M5",
               ("mass_case", "boundary", "aero", "n_elastic"), ("flying_wing",), aero_choices=("strip", "dlm")),
+    CaseEntry("transonic-wing", _transonic_wing,
+              "Eastep-Olsen heavy rectangular wing, Table 1 transonic coefficients at Mach 0.85/0.875 (k <= 0.2)",
+              ("frequencies", "interpretation")),
 )
 _CASES = {e.name: e for e in _ENTRIES}
 _ALIASES = {a: e.name for e in _ENTRIES for a in e.aliases}

@@ -84,7 +84,7 @@ def test_unknown_command_is_a_usage_error(capsys):
 def test_cases_json_schema(capsys):
     out = run_json(capsys, "cases")
     names = [c["name"] for c in out["cases"]]
-    assert names == ["typical-section", "goland", "bah", "heavy-store", "launcher", "flying-wing"]
+    assert names == ["typical-section", "goland", "bah", "heavy-store", "launcher", "flying-wing", "transonic-wing"]
     for c in out["cases"]:
         check_types(c, {"name": str, "description": str, "options": list})
     main(["cases"])

@@ -1,0 +1,239 @@
+"""Transonic-dip study of the Eastep & Olsen (1980) rectangular wing: k-method over Mach, three aero models, mu-k.
+
+Study file (TOML)::
+
+    [study]
+    case = "transonic-wing"
+    title = "..."
+    frequencies = "paper"            # "paper" | "galerkin" | "exact"
+    interpretation = "pinned"        # Table 1 reading: "pinned" | "as-printed"
+    mass_ratio = 166.28
+
+    [dip]
+    machs = [0.3, 0.5, 0.7, 0.8, 0.85, 0.875]   # strip and DLM Mach numbers
+    k_max = 0.4                      # linear-theory k range [0, k_max]
+
+    [mu_k]
+    machs = [0.85, 0.875]            # transonic Mach numbers (the table's)
+    cm_percent = 20                  # +- on C_Mtheta
+    disc = 0.2                       # complex disc radius on the increment over DLM
+    speed_max_mps = 300
+    n_dm = 3
+    n_phase = 8
+    max_depth = 2                    # k-interval splits where certification fails
+
+Examples
+--------
+>>> r = kmethod_flutter_point(*_demo_inputs())
+>>> r["in_table_range"], round(r["speed_mps"], 1)
+(True, 111.7)
+"""
+
+from __future__ import annotations
+
+import json
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from lft_builders.flutter import k_method
+from lft_builders.transonic.mu_k import mu_k_flutter
+from lft_builders.cases.transonic_wing import RectangularWing, linear_gaf, table1_gaf
+
+__all__ = ["kmethod_flutter_point", "flutter_vs_mach", "run_transonic_study"]
+
+_KEYS = {"study": {"case", "title", "frequencies", "interpretation", "mass_ratio"},
+         "dip": {"machs", "k_max"},
+         "mu_k": {"machs", "cm_percent", "disc", "speed_max_mps", "n_dm", "n_phase", "max_depth"}}
+
+
+def _demo_inputs():
+    w = RectangularWing.eastep_olsen()
+    t = table1_gaf(w)
+    return w.modal_model(), t, w.rho_kgm3(), 0.85
+
+
+def kmethod_flutter_point(modal, table, rho_kgm3: float, mach=None, n_k: int = 200) -> dict:
+    """k-method flutter point on the table's positive k range, with an honest range flag.
+
+    Parameters
+    ----------
+    modal : ModalModel
+    table : GAFTable
+    rho_kgm3 : float
+    mach : float, optional
+    n_k : int
+        Reduced frequencies (log-spaced from k_max/20 to the table's k_max).
+
+    Returns
+    -------
+    dict
+        ``speed_mps``, ``omega_rad_s``, ``k`` (NaN if no crossing in range), ``in_table_range``,
+        ``warning`` (text when a branch is already unstable at the table's largest k, i.e. the
+        flutter k lies above the table and the speed is not determined; never clipped), ``k_max``.
+    """
+    kmax = float(table.k[-1])
+    r = k_method(modal, table, np.geomspace(kmax / 20, kmax, n_k), rho_kgm3=rho_kgm3, mach=mach)
+    out = {"k_max": kmax, "warning": None}
+    if r.unstable_at_start:
+        m = r.unstable_at_start[0]
+        V0 = float(r.speed_mps[m, 0])
+        out.update(speed_mps=float("nan"), omega_rad_s=float("nan"), k=float("nan"), in_table_range=False,
+                   speed_below_mps=V0,
+                   warning=f"Mach {mach}: branch '{r.mode_names[m]}' is unstable already at the table's "
+                           f"largest k = {kmax:g} (V = {V0:.1f} m/s): the flutter k lies above the table, "
+                           f"the flutter speed is not determined from it (no extrapolation)")
+        warnings.warn(out["warning"], stacklevel=2)
+        return out
+    f = r.flutter
+    if f is None:
+        out.update(speed_mps=float("nan"), omega_rad_s=float("nan"), k=float("nan"), in_table_range=False,
+                   warning=f"Mach {mach}: no flutter crossing for k in [{kmax / 20:g}, {kmax:g}]")
+        return out
+    out.update(speed_mps=f.speed_mps, omega_rad_s=2 * np.pi * f.frequency_hz, k=f.k, in_table_range=True)
+    return out
+
+
+def flutter_vs_mach(wing: RectangularWing, machs, aero: str, *, rho_kgm3: float, k_max: float = 0.4,
+                    n_k_table: int = 21) -> list[dict]:
+    """k-method flutter point per Mach with strip theory (+ Prandtl-Glauert) or DLM aerodynamics.
+
+    Parameters
+    ----------
+    wing : RectangularWing
+        The Eastep & Olsen (1980) wing.
+    machs : sequence of float
+        Mach numbers.
+    aero : {"strip", "dlm"}
+        Linear aerodynamic theory.
+    rho_kgm3 : float
+        Air density [kg/m^3].
+    k_max : float
+        Upper end of the tabulated reduced frequencies ``[0, k_max]``.
+    n_k_table : int
+        Number of tabulated reduced frequencies.
+
+    Returns
+    -------
+    list of dict
+        One flutter point per Mach (:func:`kmethod_flutter_point` plus ``mach``).
+    """
+    tab = linear_gaf(wing, machs, np.linspace(0.0, k_max, n_k_table), aero)
+    mm = wing.modal_model()
+    return [dict(mach=float(m), **kmethod_flutter_point(mm, tab, rho_kgm3, float(m))) for m in tab.mach]
+
+
+def _check_keys(cfg):
+    for table, keys in cfg.items():
+        if table not in _KEYS:
+            raise KeyError(f"transonic study: unknown table [{table}] (known: {sorted(_KEYS)})")
+        bad = set(keys) - _KEYS[table]
+        if bad:
+            raise KeyError(f"transonic study: [{table}] unknown key(s) {sorted(bad)} (known: {sorted(_KEYS[table])})")
+
+
+def _plot(rows, out_png):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    for name, mk in (("strip", "o-"), ("dlm", "s-"), ("table1", "D")):
+        pts = [r for r in rows[name] if np.isfinite(r["speed_mps"])]
+        lab = {"strip": "strip theory + Prandtl-Glauert", "dlm": "doublet lattice",
+               "table1": "transonic table (Eastep & Olsen)"}[name]
+        a1.plot([p["mach"] for p in pts], [p["speed_mps"] for p in pts], mk, label=lab)
+        a2.plot([p["mach"] for p in pts], [p["omega_rad_s"] for p in pts], mk, label=lab)
+        for r in rows[name]:
+            if not np.isfinite(r["speed_mps"]) and "speed_below_mps" in r:
+                a1.annotate("unstable at k = 0.2:\nflutter k above table", xy=(r["mach"], 0.8 * r["speed_below_mps"]),
+                            xytext=(r["mach"] - 0.12, r["speed_below_mps"]), fontsize=7, color="C2",
+                            arrowprops={"arrowstyle": "->", "color": "C2"})
+    for mk in rows.get("mu_k", []):
+        if mk["certified"]:
+            caveat = bool(mk.get("caveat"))
+            a1.plot([mk["mach"]], [mk["speed_mps"]], "v", color="C3", ms=9, mfc="none" if caveat else "C3",
+                    label="mu-k certified robust (hollow: k <= 0.2 only)" if mk is rows["mu_k"][0] else None)
+    a1.set_xlabel("Mach")
+    a1.set_ylabel("flutter speed [m/s]")
+    a2.set_xlabel("Mach")
+    a2.set_ylabel("flutter frequency [rad/s]")
+    a1.legend(fontsize=7)
+    a1.grid(True)
+    a2.grid(True)
+    fig.tight_layout()
+    fig.savefig(out_png, dpi=120)
+    plt.close(fig)
+
+
+def run_transonic_study(cfg: dict, out_dir) -> dict:
+    """Run the study described by the parsed TOML ``cfg``; write report.json and transonic_dip.png.
+
+    Parameters
+    ----------
+    cfg : dict
+        Parsed study file (module docstring).
+    out_dir : str or Path
+        Output directory (created).
+
+    Returns
+    -------
+    dict
+        The report (also in ``out_dir/report.json``) and ``files``.
+    """
+    _check_keys(cfg)
+    st, dip, muk = cfg.get("study", {}), cfg.get("dip", {}), cfg.get("mu_k", {})
+    t0 = time.perf_counter()
+    wing = RectangularWing.eastep_olsen(st.get("frequencies", "paper"))
+    rho = wing.rho_kgm3(float(st.get("mass_ratio", 166.28)))
+    mm = wing.modal_model()
+    machs = [float(m) for m in dip.get("machs", [0.3, 0.5, 0.7, 0.8, 0.85, 0.875])]
+    kmax = float(dip.get("k_max", 0.4))
+    rows = {"strip": flutter_vs_mach(wing, machs, "strip", rho_kgm3=rho, k_max=kmax),
+            "dlm": flutter_vs_mach(wing, machs, "dlm", rho_kgm3=rho, k_max=kmax)}
+    tab = table1_gaf(wing, st.get("interpretation", "pinned"))
+    rows["table1"] = [dict(mach=float(m), **kmethod_flutter_point(mm, tab, rho, float(m))) for m in tab.mach]
+    t1 = time.perf_counter()
+    ref = linear_gaf(wing, tab.mach, tab.k, "dlm")
+    rows["mu_k"] = []
+    for m in muk.get("machs", [0.85, 0.875]):
+        r = mu_k_flutter(mm, tab, float(m), rho_kgm3=rho, speed_max_mps=float(muk.get("speed_max_mps", 300.0)),
+                         cm_percent=float(muk.get("cm_percent", 20.0)), disc=float(muk.get("disc", 0.2)),
+                         reference=ref, n_dm=int(muk.get("n_dm", 3)), n_phase=int(muk.get("n_phase", 8)),
+                         max_depth=int(muk.get("max_depth", 2)))
+        d = r.to_dict()
+        km = [x for x in rows["table1"] if abs(x["mach"] - float(m)) < 1e-9]
+        if km and not km[0]["in_table_range"]:
+            d["caveat"] = ("certified only for k in the table's range; the k-method shows a branch "
+                           "unstable at its largest k, so instability with k above the table is not "
+                           "excluded: " + str(km[0]["warning"]))
+        rows["mu_k"].append(d)
+    t2 = time.perf_counter()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    _plot(rows, out / "transonic_dip.png")
+    rep = {"title": st.get("title", "transonic dip"), "wing": wing.to_dict(), "rho_kgm3": rho,
+           "mass_ratio": wing.mass_ratio(rho), "table_interpretation": tab.meta["interpretation"],
+           "flutter": rows, "timings_s": {"k_method": t1 - t0, "mu_k": t2 - t1},
+           "files": {"report": str(out / "report.json"), "png": [str(out / "transonic_dip.png")]}}
+    (out / "report.json").write_text(json.dumps(rep, indent=1, default=str))
+    return rep
+
+
+def summary(rep: dict) -> str:
+    """Plain-text summary of :func:`run_transonic_study`'s report."""
+    lines = [rep["title"], f"rho = {rep['rho_kgm3']:.4f} kg/m^3 (mass ratio {rep['mass_ratio']:.2f})"]
+    for name in ("strip", "dlm", "table1"):
+        for r in rep["flutter"][name]:
+            v = r["speed_mps"]
+            txt = (f"{v:7.1f} m/s  {r['omega_rad_s']:6.2f} rad/s  k {r['k']:.3f}" if np.isfinite(v)
+                   else f"not determined: {r['warning']}")
+            lines.append(f"  {name:6s} Mach {r['mach']:.3f}: {txt}")
+    for r in rep["flutter"]["mu_k"]:
+        lines.append(f"  mu-k   Mach {r['mach']}: certified {r['speed_mps']} m/s, reached {r['reached_speed_mps']} "
+                     f"m/s (gap {r['gap']}), worst {r['worst']}, brute-force min {r['samples_min_mps']} m/s "
+                     f"({r['n_samples']} samples)" + (f"\n    caveat: {r['caveat']}" if r.get("caveat") else ""))
+    return "\n".join(lines)
