@@ -363,7 +363,6 @@ def _cmd_study(args) -> int:
         raise ValueError("--out DIR is required for this study")
     if data.get("study", {}).get("case") == "transonic-wing":  # k-method / mu-k study on tabulated aero
         from lft_builders.transonic.study import run_transonic_study, summary
-
         rep = run_transonic_study(data, args.out)
         _emit(rep, summary(rep) + f"\n\nreport written to {rep['files']['report']}", args.json)
         return 0
@@ -465,7 +464,6 @@ def build_parser() -> argparse.ArgumentParser:
     d.set_defaults(func=_cmd_demo)
 
     from lft_builders.envelope.command import add_parser as add_envelope_parser
-
     add_envelope_parser(sub)
     return p
 

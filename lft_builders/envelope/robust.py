@@ -19,7 +19,8 @@ Examples
 --------
 >>> from lft_builders.cases.flying_wing import FlyingWing, flying_wing_gaf
 >>> from lft_builders.aero.rfa import fit_roger
->>> from lft_builders.robust.lfts import mach_lft, stiffness_parameter
+>>> from lft_builders.robust.lfts import mach_lft
+>>> from lft_builders.robust.parameters import stiffness_parameter
 >>> mm = FlyingWing("M1").modal_model(3)
 >>> rfa = fit_roger(flying_wing_gaf(mm, machs=[0.3, 0.6, 0.9]), n_lags=2)
 >>> flt = mach_lft(mm, rfa, mach=0.6, mach_range=(0.3, 0.9), altitude_m=6000.0,
@@ -37,7 +38,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lft_builders import airspeed
-from lft_builders.robust.lfts import FlutterLFT, damping_parameter, mach_lft, mass_parameter, stiffness_parameter
+from lft_builders.robust.lfts import FlutterLFT, mach_lft
+from lft_builders.robust.parameters import damping_parameter, mass_parameter, stiffness_parameter
 from lft_builders.robust.margin import robust_flutter_margin
 
 __all__ = ["DeflatedFlutterLFT", "deflate_neutral_states", "RobustLine", "RobustBand", "robust_band",

@@ -11,7 +11,8 @@ from lft_builders.envelope.robust import deflate_neutral_states
 from lft_builders.envelope.solution import altitude_line, mach_line, path_line, triplet_path
 from lft_builders.flutter.pk import pk_method
 from lft_builders.cases.flying_wing import FlyingWing, flying_wing_gaf
-from lft_builders.robust.lfts import mach_lft, stiffness_parameter
+from lft_builders.robust.lfts import mach_lft
+from lft_builders.robust.parameters import stiffness_parameter
 from lft_builders.cases.registry import load_case
 from lft_builders.aero.rfa import fit_roger
 
