@@ -4,7 +4,10 @@ Subcommands (every one takes ``--json`` for machine-readable output)::
 
     mulft cases                                   # the embedded cases
     mulft flutter CASE --method p|pk|k [--mach M] [--altitude H] [--fuel LB]
+    mulft flutter --op4 FILE [--bdf FILE] [--f06 FILE] --method pk [--density RHO] [--speeds A:B:N]
+                  [--units in-lbf-s] [--modes 1,2,3]          # your own model (lft_builders.cli_model)
     mulft margin CASE --param q|mach [--uncertain mass=5,damping=0.03,stiffness=10] [--fuel LB]
+    mulft margin --op4 FILE --bdf FILE --uncertain stiffness=5,damping=0:0.02 [--robust-modes 3,4]
     mulft study FILE.toml --out DIR               # report.json, CSV tables, PNG plots in DIR
     mulft optimise FILE.toml --out DIR            # flutter-constrained design, Pareto front
     mulft envelope FILE.toml --out DIR            # flight-envelope flutter clearance per mass case
@@ -87,6 +90,15 @@ def _fuel_cases() -> str:
 
 def _load(args):
     from lft_builders.cases.registry import case_entry, load_case
+
+    if getattr(args, "op4", None) or getattr(args, "modal", None):
+        from lft_builders.cli_model import model_from_args
+
+        if args.case:
+            raise ValueError(f"give either a case ({args.case!r}) or --op4/--modal, not both")
+        return model_from_args(args)
+    if not args.case:
+        raise ValueError("give an embedded case (see 'mulft cases') or your own model with --op4 / --modal")
 
     opts = {}
     if getattr(args, "fuel", None) is not None:
@@ -185,7 +197,16 @@ def _cmd_flutter(args) -> int:
     if res.unstable_at_start:
         lines.append(f"  unstable at the first sweep point: {payload['unstable_at_start']}")
     ref = case.reference
-    if "flutter_speed_mps" in ref:
+    payload["warnings"] = res.warnings()
+    if case.name == "user":
+        from lft_builders.cli_model import flutter_lines, user_units_points
+
+        lines += flutter_lines(res, case)
+        payload["model"] = case.to_dict()
+        payload["flutter_points_in_user_units"] = user_units_points(res, case)
+    else:
+        lines += [f"  WARNING: {w}" for w in res.warnings()]
+    if case.name != "user" and "flutter_speed_mps" in ref:
         lines.append(
             f"  reference: {ref['flutter_speed_mps']:.1f} m/s, {ref.get('flutter_frequency_hz', 0):.3f} Hz"
             f" ({ref['source']})"
@@ -254,6 +275,13 @@ def _cmd_margin(args) -> int:
 
     case = _load(args)
     unc = parse_uncertain(args.uncertain)
+    if case.name == "user":
+        from lft_builders.cli_model import user_margin
+
+        modes = [int(x) for x in args.robust_modes.split(",")] if args.robust_modes else None
+        payload, lines = user_margin(case, unc, certify=args.certify, modes=modes)
+        _emit(payload, "\n".join(lines), args.json)
+        return 0
     if "fuel" in unc and not case.has_fuel:
         raise ValueError(f"--uncertain fuel=... applies to the {_fuel_cases()} case only (use mass=<percent>)")
     if "mass" in unc and case.has_fuel:
@@ -422,8 +450,10 @@ def build_parser() -> argparse.ArgumentParser:
     common(c)
     c.set_defaults(func=_cmd_cases)
 
+    from lft_builders.cli_model import add_model_arguments
+
     f = sub.add_parser("flutter", help="classical flutter points (p, p-k or k method) of a case")
-    f.add_argument("case", help="embedded case (see 'mulft cases')")
+    f.add_argument("case", nargs="?", help="embedded case (see 'mulft cases'), or your model's --op4 ...")
     f.add_argument("--method", choices=("p", "pk", "k"), default="pk")
     f.add_argument(
         "--mach",
@@ -433,17 +463,20 @@ def build_parser() -> argparse.ArgumentParser:
     )
     f.add_argument("--altitude", type=float, help="ISA altitude [m] (default: the case's condition)")
     f.add_argument("--fuel", type=float, help="heavy-store: fuel per tank [lb]")
+    add_model_arguments(f)
     common(f)
     f.set_defaults(func=_cmd_flutter)
 
     m = sub.add_parser("margin", help="exact nominal and robust flutter margins from an LFT")
-    m.add_argument("case")
+    m.add_argument("case", nargs="?", help="embedded case, or your model's --op4 ...")
     m.add_argument("--param", choices=("q", "mach"), default="mach", help="flight parameter of the LFT")
     m.add_argument("--uncertain", help="e.g. mass=5,damping=0.03,stiffness=10 (heavy-store: fuel=200)")
     m.add_argument("--mach", type=float, help="aerodynamic Mach of a q margin")
     m.add_argument("--altitude", type=float, help="ISA altitude [m]")
     m.add_argument("--fuel", type=float, help="heavy-store: fuel per tank [lb]")
     m.add_argument("--certify", action="store_true", help="mu-certify the robust lower bound (slow)")
+    m.add_argument("--robust-modes", help="your model: 1-based modes the uncertain parameters act on, e.g. 3,4")
+    add_model_arguments(m)
     common(m)
     m.set_defaults(func=_cmd_margin)
 

@@ -56,15 +56,16 @@ def read_nastran_gaf(op4_path, *, mkaero=None, k=None, mach=None, refc_m=None, b
                      names=None, matrix: str = "QHH") -> GAFTable:
     """Generalised aerodynamic table from a NASTRAN ``QHH`` sequence in an OP4 file.
 
-    NASTRAN writes one ``QHH`` (n x n, complex) per (Mach, k) pair in MKAERO1 order: card by card,
-    and within a card Mach is the outer loop and k the inner one. ``Q`` is the GAF per unit dynamic
+    NASTRAN writes one ``QHH`` (n x n, complex) per (Mach, k) pair in MKAERO order: card by card,
+    and within an MKAERO1 card Mach is the outer loop and k the inner one; or a single ``QHHL`` of
+    n x (n * n_pairs) columns holding the same n x n blocks side by side in the same order. ``Q`` is the GAF per unit dynamic
     pressure (force ``q Q u``); NASTRAN's ``k = omega REFC / (2 V)``, hence ``b_ref = REFC / 2``.
 
     Parameters
     ----------
     op4_path : str or path-like
     mkaero : list of (machs, ks), optional
-        The MKAERO1 cards in deck order. Alternatively give ``k`` and ``mach`` (one card), or
+        The MKAERO1 cards in deck order (MKAERO2 pairs: read them from ``bdf_path``). Alternatively give ``k`` and ``mach`` (one card), or
         ``bdf_path`` (cards and REFC read from the deck).
     k, mach : sequences, optional
         Reduced frequencies and Mach numbers of a single MKAERO1 card.
@@ -90,12 +91,16 @@ def read_nastran_gaf(op4_path, *, mkaero=None, k=None, mach=None, refc_m=None, b
         Count mismatch between the cards and the matrices, a (Mach, k) pair missing from the grid,
         duplicate pairs with different values, no REFC.
     """
+    pairs = None
     if bdf_path is not None:
-        deck = read_bulk_aero(bdf_path)
+        from lft_builders.aero.bulk_data import read_deck
+
+        deck = read_deck(bdf_path)
         if mkaero is None and k is None:
-            mkaero = deck["mkaero1"]
+            pairs = deck.pairs()
+            mkaero = [([p[0] for p in card], [p[1] for p in card]) for card in deck.mkaero]
         if refc_m is None:
-            refc_m = deck.get("refc")
+            refc_m = deck.refc
     if mkaero is None:
         if k is None or mach is None:
             raise ValueError("give mkaero=[(machs, ks), ...], or k= and mach=, or bdf_path=")
@@ -107,10 +112,17 @@ def read_nastran_gaf(op4_path, *, mkaero=None, k=None, mach=None, refc_m=None, b
         raise ValueError(f"refc_m must be a positive length [m], got {refc_m!r}")
     mats = read_op4(op4_path, [matrix])
     Qs = [m.data for m in next(iter(mats.values()))]
-    pairs = [(float(M), float(kk)) for machs, ks in mkaero for M in machs for kk in ks]
+    if pairs is None:
+        pairs = [(float(M), float(kk)) for machs, ks in mkaero for M in machs for kk in ks]
+    if len(Qs) == 1 and len(pairs) > 1 and Qs[0].shape[1] == Qs[0].shape[0] * len(pairs):
+        # NASTRAN's QHHL: one n x (n * n_pairs) matrix, the pairs' n x n blocks side by side
+        n0 = Qs[0].shape[0]
+        Qs = [Qs[0][:, j * n0:(j + 1) * n0] for j in range(len(pairs))]
     if len(pairs) != len(Qs):
-        raise ValueError(f"{op4_path}: {len(Qs)} {matrix} matrices but the MKAERO1 cards give "
-                         f"{len(pairs)} (Mach, k) pairs")
+        shapes = sorted({Q.shape for Q in Qs})
+        raise ValueError(f"{op4_path}: {len(Qs)} {matrix} matrices of shape(s) {shapes} but the MKAERO "
+                         f"cards give {len(pairs)} (Mach, k) pairs (expected that many n x n matrices or "
+                         f"one n x (n * {len(pairs)}) QHHL matrix)")
     n = Qs[0].shape[0]
     if any(Q.shape != (n, n) for Q in Qs):
         raise ValueError(f"{op4_path}: {matrix} matrices are not all {n}x{n}")
@@ -129,8 +141,7 @@ def read_nastran_gaf(op4_path, *, mkaero=None, k=None, mach=None, refc_m=None, b
         raise ValueError(f"{op4_path}: the (Mach, k) grid is incomplete, missing {missing[:5]}"
                          f"{' ...' if len(missing) > 5 else ''}")
     return GAFTable(ks, Q, refc / 2.0, machs, names=names, source=f"NASTRAN OP4 {os.path.basename(op4_path)}",
-                    meta={"refc_m": refc, "mkaero1": [[list(map(float, a)), list(map(float, b))]
-                                                      for a, b in mkaero]})
+                    meta={"refc_m": refc, "mkaero_pairs": [[float(a), float(b)] for a, b in pairs]})
 
 
 def read_nastran_modal(op4_path, *, names=None, damping_g=None):

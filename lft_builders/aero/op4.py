@@ -158,7 +158,7 @@ def _read_ascii(raw: bytes, path: str) -> list[OP4Matrix]:
         if not lines[i].strip():
             i += 1
             continue
-        mat, i = _read_ascii_matrix(lines, i, path, len(mats) + 1)
+        mat, i = _read_ascii_matrix(lines, i, path, len(mats) + 1, len(raw))
         mats.append(mat)
     return mats
 
@@ -189,7 +189,26 @@ def _check_header(where, name, ncol, nrow, mtype):
     return nrow, bigmat, is_complex, fdt
 
 
-def _read_ascii_matrix(lines, i, path, index):
+_ALLOC_FLOOR_BYTES = 64 * 2**20  # headers asking for less than this are always allocated
+_ALLOC_PER_FILE_BYTE = 64  # else at most this many array bytes per byte of the file
+
+
+def _check_alloc(where, name, nrow, ncol, is_complex, file_bytes):
+    """Reject a header whose dense array is out of all proportion to the file (before allocating).
+
+    A dense matrix needs at least one number per entry in the file; sparse storage of a mostly-zero
+    matrix needs less, so the test allows ``_ALLOC_PER_FILE_BYTE`` array bytes per file byte (and
+    anything below ``_ALLOC_FLOOR_BYTES``): a corrupt or hostile header cannot make the reader
+    allocate gigabytes for a file of a few kilobytes.
+    """
+    need = int(nrow) * int(ncol) * (16 if is_complex else 8)
+    if need > max(_ALLOC_FLOOR_BYTES, _ALLOC_PER_FILE_BYTE * file_bytes):
+        raise OP4Error(f"{where}: matrix {name!r} header claims {nrow}x{ncol} "
+                       f"({'complex' if is_complex else 'real'}, {need / 2**20:.0f} MiB dense) but the file "
+                       f"holds only {file_bytes} bytes: corrupt header (not allocated)")
+
+
+def _read_ascii_matrix(lines, i, path, index, file_bytes=0):
     head = lines[i]
     where0 = f"{path} line {i + 1}"
     try:
@@ -202,6 +221,7 @@ def _read_ascii_matrix(lines, i, path, index):
         raise OP4Error(f"{where0}: matrix {name!r} header has no Fortran format (e.g. 1P,3E23.16)")
     width = int(fmt.group(2))
     nrow, bigmat, is_complex, _ = _check_header(where0, name, ncol, nrow, mtype)
+    _check_alloc(where0, name, nrow, ncol, is_complex, file_bytes)
     A = np.zeros((nrow, ncol), dtype=complex if is_complex else float)
     storage = "dense"
     i += 1
@@ -312,6 +332,7 @@ def _read_binary(raw: bytes, path: str) -> list[OP4Matrix]:
         ncol, nrow, form, mtype = struct.unpack(endian + "4i", payload[:16])
         name = payload[16:24].decode("ascii", errors="replace").strip() or f"#{len(mats) + 1}"
         nrow, bigmat, is_complex, fdt = _check_header(path, name, ncol, nrow, mtype)
+        _check_alloc(f"{path} byte {off}", name, nrow, ncol, is_complex, len(raw))
         dt = np.dtype(fdt).newbyteorder(endian)
         wpv = 1 if fdt == np.float32 else 2  # 4-byte words per real number
         A = np.zeros((nrow, ncol), dtype=complex if is_complex else float)

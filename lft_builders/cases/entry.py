@@ -28,6 +28,8 @@ class CaseEntry:
         ``segment_bounds(segment)``, ``segment_basis(fuel_lb)``) when the case has stores with tanks.
     aero_choices : tuple of str
         Values of the ``aero`` build option (empty: no choice).
+    fixed_density : bool
+        The case fixes its own flight condition (a user model): studies use it unless asked otherwise.
     """
 
     name: str
@@ -37,6 +39,7 @@ class CaseEntry:
     aliases: tuple = ()
     fuel: object = None
     aero_choices: tuple = ()
+    fixed_density: bool = False
 
     @property
     def has_fuel(self) -> bool:

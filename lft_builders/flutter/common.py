@@ -215,12 +215,14 @@ def new_result(method, name, s, n, names, b):
     """
     z = np.full((n, s.size), np.nan)
     nan = np.full(s.size, np.nan)
-    return FlutterResult(method, name, s, z.copy(), z.copy(), nan.copy(), nan.copy(),
-                         np.full((n, s.size), np.nan + 0j), z.copy(), z.copy(), z.copy(), z.copy(),
-                         np.zeros((n, s.size), dtype=bool), list(names), np.zeros(n, dtype=bool), b)
+    res = FlutterResult(method, name, s, z.copy(), z.copy(), nan.copy(), nan.copy(),
+                        np.full((n, s.size), np.nan + 0j), z.copy(), z.copy(), z.copy(), z.copy(),
+                        np.zeros((n, s.size), dtype=bool), list(names), np.zeros(n, dtype=bool), b)
+    res.eigenvector = np.full((n, s.size, n), np.nan + 0j)
+    return res
 
 
-def store_root(res, m, i, p, V, rho, mach_rep, b, omega_tol, ok):
+def store_root(res, m, i, p, V, rho, mach_rep, b, omega_tol, ok, v=None):
     """Write root ``p`` of mode ``m`` at sweep point ``i`` into ``res`` (damping, frequency, k, q).
 
     Parameters
@@ -243,9 +245,13 @@ def store_root(res, m, i, p, V, rho, mach_rep, b, omega_tol, ok):
         Frequency below which a root counts as real [rad/s].
     ok : bool
         Whether the root converged.
+    v : complex ndarray, optional
+        Eigenvector of the root (model coordinates), stored in ``res.eigenvector[m, i]``.
     """
     g, z = damping_from_root(p, V, b, omega_tol)
     res.eigenvalue[m, i] = p
+    if v is not None:
+        res.eigenvector[m, i] = v
     res.damping_g[m, i], res.zeta[m, i] = g, z
     res.frequency_hz[m, i] = max(p.imag, 0.0) / (2 * np.pi)
     res.k[m, i] = max(p.imag, 0.0) * b / V

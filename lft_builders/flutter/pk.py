@@ -193,11 +193,13 @@ def pk_method(modal: ModalModel, table: GAFTable, speeds_mps=None, *, rho_kgm3=N
             vecs[m] = v
             sols[(m, i)] = (p, v)
             ratio[m, i] = aero_force_ratio(1.0, Qv, modal, v, p)
-            store_root(res, m, i, p, V, rho, mrep, b, omega_tol, ok)
+            store_root(res, m, i, p, V, rho, mrep, b, omega_tol, ok, v)
         hist_p.append([res.eigenvalue[m, i] for m in range(n)])
     res.aero_free = np.all(ratio < AERO_FREE_TOL, axis=1)
     res.notes.update({"formulation": formulation, "k_clipped": tab.clipped,
                       "not_converged": int(np.sum(~res.converged))})
+    res.structure_omega_rad_s, res.structure_shapes = om, Phi
+    res.k_table_range = (float(table.k[0]), float(table.k[-1]))
 
     def solve(m, i, sv):
         rho, V, ma, _ = cond(sv)
@@ -280,6 +282,7 @@ def k_method(modal: ModalModel, table: GAFTable, k_values=None, *, rho_kgm3: flo
             res.frequency_hz[m, i], res.k[m, i] = w / (2 * np.pi), k
             res.speed_mps[m, i], res.q_pa[m, i] = V, 0.5 * rho * V * V
             res.converged[m, i] = np.isfinite(w)
+            res.eigenvector[m, i] = v
             Qv = tab(k, mach) @ v
             ratio[m, i] = (0.5 * rho * (b / k) ** 2 * np.linalg.norm(Qv)
                            / max(np.linalg.norm(modal.M @ v), 1e-300))
@@ -289,6 +292,8 @@ def k_method(modal: ModalModel, table: GAFTable, k_values=None, *, rho_kgm3: flo
     res.aero_free[np.setdiff1d(np.arange(n), el)] = False
     res.notes.update({"rigid_modes_skipped": [int(j) for j in np.setdiff1d(np.arange(n), el)],
                       "k_clipped": tab.clipped})
+    res.structure_omega_rad_s, res.structure_shapes = om, Phi
+    res.k_table_range = (float(table.k[0]), float(table.k[-1]))
 
     def refine_fn(m, i, t):
         def g_of(k):

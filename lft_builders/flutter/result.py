@@ -40,6 +40,11 @@ class FlutterPoint:
     ``q_pa`` dynamic pressure, ``frequency_hz``, ``k = omega b_ref / V``. ``mach`` is the Mach
     number of the condition (NaN when unknown). ``refined`` tells whether the crossing was refined
     by root finding (else it is the linear interpolation of the damping between sweep points).
+    ``k_outside_table``: the flutter reduced frequency lies outside the tabulated k range of the
+    aerodynamics (p-k / k: the table's end values were held, so the point is an extrapolation).
+    ``participation``: modal fractions of the flutter eigenvector in the structural-mode basis
+    (:func:`lft_builders.flutter.modes.participation`), ``mechanism``: the coupling modes, the
+    rigid-body modes among them and a one-line label (:func:`lft_builders.flutter.modes.mechanism`).
     """
 
     kind: str
@@ -55,6 +60,9 @@ class FlutterPoint:
     sweep_value: float
     refined: bool
     method: str
+    k_outside_table: bool = False
+    participation: list | None = None
+    mechanism: dict | None = None
 
     def to_dict(self) -> dict:
         d = dict(self.__dict__)
@@ -89,6 +97,13 @@ class FlutterResult:
         Modes already unstable at the first sweep point (no crossing inside the sweep).
     b_ref : float
     notes : dict
+    eigenvector : complex ndarray (n_modes, n_pts, n) or None
+        Eigenvector of each tracked root at each point, in the model's coordinates.
+    structure_omega_rad_s, structure_shapes : ndarray or None
+        In-vacuo frequencies and mode shapes (columns) of the structure, the basis of the modal
+        participation (:mod:`lft_builders.flutter.modes`).
+    k_table_range : tuple or None
+        (k_min, k_max) of the aerodynamic table (p-k, k) or of the RFA fit (p).
     """
 
     method: str
@@ -111,6 +126,10 @@ class FlutterResult:
     divergence_points: list = field(default_factory=list)
     unstable_at_start: list = field(default_factory=list)
     notes: dict = field(default_factory=dict)
+    eigenvector: np.ndarray | None = field(default=None, repr=False)
+    structure_omega_rad_s: np.ndarray | None = field(default=None, repr=False)
+    structure_shapes: np.ndarray | None = field(default=None, repr=False)
+    k_table_range: tuple | None = None
 
     @property
     def n_modes(self) -> int:
@@ -142,7 +161,35 @@ class FlutterResult:
             "unstable_at_start": list(self.unstable_at_start),
             "notes": {k: (v if isinstance(v, (str, int, float, bool, type(None))) else str(v))
                       for k, v in self.notes.items()},
+            "eigenvector": None if self.eigenvector is None else _clean(
+                self.eigenvector.reshape(self.eigenvector.shape[0], -1)),
+            "eigenvector_shape": None if self.eigenvector is None else list(self.eigenvector.shape),
+            "k_table_range": None if self.k_table_range is None else [float(x) for x in self.k_table_range],
+            "warnings": self.warnings(),
         }
+
+    def warnings(self) -> list[str]:
+        """Honesty notes on the flutter points (reduced frequency outside the aerodynamic data)."""
+        out = []
+        for p in self.flutter_points + self.divergence_points:
+            if p.k_outside_table and self.k_table_range is not None:
+                lo, hi = self.k_table_range
+                out.append(f"{p.kind} of {p.mode_name} at {p.speed_mps:.4g} m/s: reduced frequency "
+                           f"k = {p.k:.4g} lies outside the tabulated range [{lo:.4g}, {hi:.4g}] "
+                           "(aerodynamics extrapolated: end values held)")
+        return out
+
+    def tracking_mac(self) -> np.ndarray:
+        """MAC of consecutive eigenvectors per branch (see :func:`lft_builders.flutter.modes.tracking_mac`)."""
+        from lft_builders.flutter.modes import tracking_mac
+
+        return tracking_mac(self)
+
+    def plot_root_locus(self, ax=None, *, modes=None):
+        """Root locus Re(p) vs Im(p)/2pi (see :func:`lft_builders.flutter.modes.plot_root_locus`)."""
+        from lft_builders.flutter.modes import plot_root_locus
+
+        return plot_root_locus(self, ax, modes=modes)
 
     def plot(self, ax=None, *, modes=None, x: str = "speed"):
         """V-g and V-f diagrams (the heavy-store paper's Fig. 6-7 style). ``ax``: a pair of axes, or None.
@@ -177,6 +224,25 @@ class FlutterResult:
         ax_g.legend(fontsize="small", ncol=2)
         ax_g.set_title(f"{self.method} method")
         return ax_g, ax_f
+
+
+def _annotate(res, pt, m, i, t):
+    """k-range flag, modal participation and mechanism of one crossing."""
+    from lft_builders.flutter.modes import mechanism, participation, point_shape
+
+    if res.k_table_range is not None and np.isfinite(pt.k):
+        lo, hi = res.k_table_range
+        tol = 1e-9 * max(abs(hi), 1.0)
+        pt.k_outside_table = bool(pt.k < lo - tol or pt.k > hi + tol)
+    v = point_shape(res, m, i, t)
+    if v is None or res.structure_shapes is None:
+        return
+    frac = participation(v, res.structure_shapes)
+    pt.participation = [None if not np.isfinite(x) else float(x) for x in frac]
+    mech = mechanism(frac, res.structure_omega_rad_s, res.mode_names)
+    mech["branch"] = res.mode_names[m]
+    mech["label"] = f"branch {res.mode_names[m]}: {mech['label']}"
+    pt.mechanism = mech
 
 
 def find_crossings(res: FlutterResult, *, g_noise: float = 1e-9, freq_tol_hz: float = 1e-6,
@@ -220,6 +286,7 @@ def find_crossings(res: FlutterResult, *, g_noise: float = 1e-9, freq_tol_hz: fl
             pt = FlutterPoint(kind, m, res.mode_names[m], V, V * math.sqrt(rho / RHO0_KGM3), d["mach"],
                               0.5 * rho * V * V, rho, d["frequency_hz"], d["k"], d["sweep"], refined,
                               res.method)
+            _annotate(res, pt, m, i, t)
             (fl if kind == "flutter" else dv).append(pt)
     res.flutter_points = sorted(fl, key=lambda p: p.speed_mps)
     res.divergence_points = sorted(dv, key=lambda p: p.speed_mps)

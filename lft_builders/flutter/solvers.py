@@ -105,9 +105,11 @@ def p_method(modal: ModalModel, rfa: RFA, speeds_mps=None, *, rho_kgm3=None, mac
             sols[(m, i)] = (p, v)
             Qv = r.evaluate(max(p.imag, 0.0) * b / V) @ v
             ratio[m, i] = aero_force_ratio(q, Qv, modal, v, p)
-            store_root(res, m, i, p, V, rho, mrep, b, omega_tol, True)
+            store_root(res, m, i, p, V, rho, mrep, b, omega_tol, True, v)
     res.aero_free = np.all(ratio < AERO_FREE_TOL, axis=1)
     res.notes.update({"n_lags": rfa.n_lags, "rfa_overall_error": rfa.overall_error})
+    res.structure_omega_rad_s, res.structure_shapes = om, Phi
+    res.k_table_range = (float(np.min(rfa.k)), float(np.max(rfa.k)))
 
     def solve(m, i, sv):
         cand, cvec = roots(sv)

@@ -13,7 +13,7 @@ import numpy as np
 
 from lft_builders.atmosphere import FlightCondition
 
-__all__ = ["StudyContext", "structural_parameters", "perturbed_modal", "progress_iter"]
+__all__ = ["StudyContext", "structural_parameters", "perturbed_modal", "progress_iter", "robust_modes"]
 
 
 def progress_iter(it, total, desc, enabled):
@@ -52,17 +52,26 @@ class StudyContext:
         from lft_builders.cases.registry import case_entry
 
         self.spec = spec
-        self.entry = case_entry(spec.case)
+        user = getattr(spec, "user_model", None)  # a user model ([model] source = ...) is its own entry
+        self.entry = case_entry(spec.case) if user is None else user.case_entry()
         self._cases = {}
 
     def condition(self, altitude_m=None) -> FlightCondition:
-        """ISA condition (zero airspeed) at ``altitude_m`` [m] (default: the study's altitude).
+        """Condition (zero airspeed) at ``altitude_m`` [m] (default: the study's altitude).
+
+        ISA at the altitude; when no altitude is asked, a case whose entry fixes its own condition
+        (a user model, :attr:`CaseEntry.fixed_density`) gives its own: its density, or ISA at its altitude.
 
         Parameters
         ----------
         altitude_m : float, optional
             Geometric altitude [m].
         """
+        if altitude_m is None and self.entry.fixed_density:
+            case = self.case(self.nominal_fuel())
+            if case.altitude_m is None:
+                return FlightCondition.from_density(case.rho_kgm3, 0.0)
+            return FlightCondition.from_speed(case.altitude_m, 0.0)
         return FlightCondition.from_speed(self.altitude(altitude_m), 0.0)
 
     def altitude(self, altitude_m=None) -> float:
@@ -93,12 +102,10 @@ class StudyContext:
         fuel_lb : float, optional
             Fuel per tank [lb] (cases with a fuel state only).
         """
-        from lft_builders.cases.registry import load_case
-
         key = None if fuel_lb is None else float(fuel_lb)
         if key not in self._cases:
             opts = {"fuel_lb_per_tank": key, "aero": self.spec.aero} if self.entry.has_fuel else {}
-            c = load_case(self.spec.case, **opts)
+            c = self.entry.build(**opts)
             if self.spec.n_lags is not None:
                 c.rfa_options = {k: v for k, v in c.rfa_options.items() if k != "betas"}
                 c.rfa_options["n_lags"] = self.spec.n_lags
@@ -198,6 +205,7 @@ def structural_parameters(robust, case, fuel_lb):
     from lft_builders.robust.parameters import damping_parameter, mass_parameter, stiffness_parameter
 
     r = robust
+    modes = robust_modes(case, getattr(r, "modes", None))  # names of the [robust] modes (None: all)
     out, notes = [], []
     if fuel_lb is not None and r.fuel_uncertainty_lb > 0:
         lo, hi = fuel_lb - r.fuel_uncertainty_lb, fuel_lb + r.fuel_uncertainty_lb
@@ -210,8 +218,9 @@ def structural_parameters(robust, case, fuel_lb):
             )
         out.append(mass_parameter("fuel", case.fuel_mass_sensitivity(), lo, hi, fuel_lb, unit="lb"))
     if r.mass_percent > 0:
+        S = np.diag([1.0 if modes is None or nm in modes else 0.0 for nm in case.modal.names])
         out.append(
-            mass_parameter("mass", case.modal.M / 100.0, -r.mass_percent, r.mass_percent, 0.0, unit="%")
+            mass_parameter("mass", S @ case.modal.M @ S / 100.0, -r.mass_percent, r.mass_percent, 0.0, unit="%")
         )
     if r.damping is not None:
         out.append(
@@ -220,11 +229,40 @@ def structural_parameters(robust, case, fuel_lb):
                 lower=r.damping[0],
                 upper=r.damping[1],
                 nominal=max(r.damping[0], min(0.0, r.damping[1])),
+                modes=modes,
             )
         )
     if r.stiffness_percent > 0:
-        out.append(stiffness_parameter(case.modal, percent=r.stiffness_percent))
+        out.append(stiffness_parameter(case.modal, percent=r.stiffness_percent, modes=modes))
     return out, notes
+
+
+def robust_modes(case, numbers):
+    """Names of the model modes with the 1-based numbers ``numbers`` (the user's numbering).
+
+    A user model that kept only some modes (``case.options["modes"]``) is numbered as in its files.
+
+    Parameters
+    ----------
+    case : CaseModel
+        The case state.
+    numbers : list of int or None
+        1-based mode numbers (None: all modes, returned as None).
+
+    Raises
+    ------
+    KeyError
+        A number that is not a mode of the model (dropped or absent).
+    """
+    if numbers is None:
+        return None
+    kept = case.options.get("modes") or list(range(1, case.modal.n_modes + 1))
+    out = []
+    for n in numbers:
+        if n not in kept:
+            raise KeyError(f"[robust] modes: mode {n} is not in the model (modes kept: {kept})")
+        out.append(case.modal.names[kept.index(n)])
+    return out
 
 
 def perturbed_modal(case, structural, values):

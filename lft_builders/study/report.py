@@ -162,6 +162,8 @@ def summary_text(result) -> str:
                 f"  WARNING: the Mach-LFT crossing differs from the p-method by "
                 f"{100 * (lft[0] / ref[0] - 1):+.1f} %"
             )
+        for w in getattr(nm, "warnings", []):
+            out.append(f"  WARNING: {w}")
         out.append("")
     if result.robust:
         out.append("Robust match-point flutter Mach -- published Table 3 layout")
@@ -211,6 +213,11 @@ def summary_text(result) -> str:
                     "the difference is the modal truncation of the fixed basis, not the LFT"
                 )
         out.append("")
+    if getattr(result, "user_model", None) is not None:
+        out.append(result.user_model.summary())
+        out.append("")
+    for n in getattr(result, "notes", []):
+        out.append(f"note: {n}")
     if result.timings_s:
         out.append("timings [s]: " + ", ".join(f"{k} {v:.1f}" for k, v in result.timings_s.items()))
     return "\n".join(out)
@@ -349,4 +356,8 @@ def write_report(result, out_dir) -> dict:
     if data["table3"]:
         _table3_png(out / "table3.png", data["table3"])
         pngs.append(str(out / "table3.png"))
+    if getattr(result, "user_model", None) is not None:
+        f = result.user_model.write(out)
+        csvs += f["csv"]
+        pngs += f["png"]
     return {"report": str(rp), "csv": csvs, "png": pngs}

@@ -81,6 +81,7 @@ class NominalComparison:
     mach_rows: list
     pk_sweep: object = field(default=None, repr=False)
     time_s: float = 0.0
+    warnings: list = field(default_factory=list)
 
     def to_dict(self) -> dict:
         return {
@@ -89,6 +90,7 @@ class NominalComparison:
             "q_rows": self.q_rows,
             "mach_rows": self.mach_rows,
             "time_s": self.time_s,
+            "warnings": list(self.warnings),
             "vg_sweep": None
             if self.pk_sweep is None
             else {
@@ -128,7 +130,7 @@ def nominal_comparison(ctx: StudyContext, *, altitude_m=None, lft: bool = True) 
     case = ctx.case(ctx.nominal_fuel())
     rfa = case.rfa()
     sel = ctx.spec.selected_machs or ([ctx.mach_nominal(case)] if case.has_mach else [case.mach])
-    speed_rows, p_at = [], {}
+    speed_rows, p_at, warn = [], {}, []
     for ms in sel:
         tab = case.table.at_mach(ms) if case.table.mach.size > 1 else case.table
         r = rfa.at_mach(ms) if rfa.coefficients.shape[0] > 1 else rfa
@@ -145,6 +147,7 @@ def nominal_comparison(ctx: StudyContext, *, altitude_m=None, lft: bool = True) 
         a, b = row["pk_tas_mps"], row["p_tas_mps"]
         row["difference_percent"] = None if a is None or b is None else 100 * (b / a - 1)
         speed_rows.append(row)
+        warn += [f"p-k at Mach {ms:g}: {w}" for w in pk.warnings()]
     q_rows = []
     ms0 = sel[0]
     fp0, r0 = p_at[ms0]
@@ -232,7 +235,9 @@ def nominal_comparison(ctx: StudyContext, *, altitude_m=None, lft: bool = True) 
                 }
             )
     state = case.state_label
-    return NominalComparison(state, speed_rows, q_rows, mach_rows, pk_sweep, time.perf_counter() - t0)
+    if pk_sweep is not None:
+        warn += [f"p-k Mach sweep: {w}" for w in pk_sweep.warnings()]
+    return NominalComparison(state, speed_rows, q_rows, mach_rows, pk_sweep, time.perf_counter() - t0, warn)
 
 
 # ------------------------------------------------------------------------------ the whole study
@@ -248,6 +253,8 @@ class StudyResult:
     fuel_sweep: FuelFlutterSweep | None = None
     mu_at_critical: dict | None = None
     timings_s: dict = field(default_factory=dict)
+    user_model: object = None
+    notes: list = field(default_factory=list)
 
     @property
     def table3(self) -> list[dict]:
@@ -269,6 +276,8 @@ class StudyResult:
             "table3": self.table3,
             "fuel_sweep": None if self.fuel_sweep is None else self.fuel_sweep.to_dict(),
             "mu_at_critical": self.mu_at_critical,
+            "user_model": None if self.user_model is None else self.user_model.to_dict(),
+            "notes": list(self.notes),
             "checks": self.checks(),
             "timings_s": dict(self.timings_s),
         }
@@ -373,9 +382,21 @@ def _run_study(spec, parts, progress, lft):
     t["models"] = time.perf_counter() - t0
     if "nominal" in parts:
         t1 = time.perf_counter()
-        out.nominal = nominal_comparison(ctx, lft=lft)
+        try:
+            out.nominal = nominal_comparison(ctx, lft=lft)
+        except ValueError as exc:  # a user model unstable at low q: the q-LFT rows cannot start
+            if spec.user_model is None or not lft:
+                raise
+            out.notes.append(f"nominal q-LFT rows skipped: {exc}")
+            out.nominal = nominal_comparison(ctx, lft=False)
         t["nominal"] = time.perf_counter() - t1
-    if "robust" in parts and spec.robust is not None:
+    if spec.user_model is not None:
+        from lft_builders.study.user_parts import user_model_part
+
+        t1 = time.perf_counter()
+        out.user_model = user_model_part(ctx) if "robust" in parts or "nominal" in parts else None
+        t["user_model"] = time.perf_counter() - t1
+    if "robust" in parts and spec.robust is not None and (spec.user_model is None or ctx.case(None).has_mach):
         t1 = time.perf_counter()
         out.robust = robust_bounds(ctx, progress=progress)
         t["robust"] = time.perf_counter() - t1

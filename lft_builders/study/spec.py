@@ -89,6 +89,7 @@ class RobustSpec:
     max_evals: int = 24
     search: str = "corners"
     mu_points: int = 15
+    modes: list | None = None
 
     @property
     def has_structural(self) -> bool:
@@ -106,6 +107,7 @@ class RobustSpec:
             "max_evals": self.max_evals,
             "search": self.search,
             "mu_points": self.mu_points,
+            "modes": self.modes,
         }
 
 
@@ -126,6 +128,7 @@ class StudySpec:
     robust: RobustSpec | None = None
     fuel_sweep_lb: list | None = None
     source: str = ""
+    user_model: object = None
 
     def to_dict(self) -> dict:
         return {
@@ -142,6 +145,7 @@ class StudySpec:
             "robust": None if self.robust is None else self.robust.to_dict(),
             "fuel_sweep_lb_per_tank": self.fuel_sweep_lb,
             "source": self.source,
+            "user_model": None if self.user_model is None else self.user_model.to_dict(),
         }
 
 
@@ -185,7 +189,7 @@ def load_study(path) -> StudySpec:
     """
     data = load_toml(path)
     try:
-        spec = parse_study(data)
+        spec = parse_study(data, base_dir=Path(path).resolve().parent)
     except StudyFileError as exc:
         raise StudyFileError(f"{Path(path).name}: {exc}") from None
     spec.source = str(path)
@@ -283,19 +287,22 @@ def _no_fuel(what):
 _TABLES = {"study", "model", "nominal", "robust", "fuel_sweep"}
 
 
-def parse_study(data: dict) -> StudySpec:
+def parse_study(data: dict, base_dir=".") -> StudySpec:
     """Validate a parsed study dictionary (see the module docstring) into a :class:`StudySpec`.
 
     Parameters
     ----------
     data : dict
         The study's tables, as parsed from TOML (``[study]`` required).
+    base_dir : str or Path
+        Directory the file names of a user model (``[model] source = ...``) are relative to.
 
     Returns
     -------
     StudySpec
     """
     from lft_builders.cases.registry import case_entry, case_names
+    from lft_builders.cases.user_model import MODEL_KEYS, ModelInputError, parse_model_table
 
     if not isinstance(data, dict):
         raise StudyFileError("a study must be a TOML table")
@@ -309,15 +316,28 @@ def parse_study(data: dict) -> StudySpec:
     if st is None:
         raise StudyFileError('missing table [study] (with at least case = "...")')
     _check_keys("study", st, {"title", "case", "altitude", "altitude_m", "altitude_ft", "aero"})
+    md = data.get("model", {})
+    user = None
+    if "source" in md:  # the user's own model (lft_builders.cases.user_model) instead of a case
+        if "case" in st:
+            raise StudyFileError("[study] case: give either case or [model] source, not both")
+        n_lags = md.get("n_lags")
+        try:
+            user = parse_model_table({k: v for k, v in md.items() if k in MODEL_KEYS}, base_dir,
+                                     n_lags=n_lags if isinstance(n_lags, int) else None)
+        except ModelInputError as exc:
+            raise StudyFileError(str(exc)) from None
+        md = {k: v for k, v in md.items() if k not in MODEL_KEYS}
+        st = dict(st, case="user")
     if "case" not in st:
         raise StudyFileError("[study] case: missing (one of " + ", ".join(case_names()) + ")")
     case = st["case"]
-    if not isinstance(case, str) or case.strip().lower().replace("_", "-") not in case_names():
+    if user is None and (not isinstance(case, str) or case.strip().lower().replace("_", "-") not in case_names()):
         raise StudyFileError(f"[study] case: unknown case {case!r}; embedded cases are {case_names()}")
     case = case.strip().lower().replace("_", "-")
-    entry = case_entry(case)
+    entry = case_entry(case) if user is None else user.case_entry()
     capacity = entry.fuel_capacity_lb
-    spec = StudySpec(case=case)
+    spec = StudySpec(case=case, user_model=user)
     if "title" in st:
         if not isinstance(st["title"], str):
             raise StudyFileError("[study] title: expected a string")
@@ -333,6 +353,12 @@ def parse_study(data: dict) -> StudySpec:
             else _plain("study", k, st[k]) * (0.3048 if k == "altitude_ft" else 1.0)
         )
         spec.altitude_m = _range_check("study", k, alt, -610.0, 20000.0, what=" m")
+    if user is not None and user.match_point:  # one altitude for the model and the study
+        if alt_keys and user.altitude_m is not None and abs(user.altitude_m - spec.altitude_m) > 1e-9:
+            raise StudyFileError("[model] altitude_m: differs from the [study] altitude")
+        if user.altitude_m is None:
+            user.altitude_m = spec.altitude_m
+        spec.altitude_m = user.altitude_m
     if "aero" in st:
         if not entry.aero_choices:
             names = " / ".join(n for n in case_names() if case_entry(n).aero_choices)
@@ -342,7 +368,6 @@ def parse_study(data: dict) -> StudySpec:
             raise StudyFileError(f"[study] aero: {st['aero']!r} is not one of {choices}")
         spec.aero = st["aero"]
 
-    md = data.get("model", {})
     _check_keys("model", md, {"n_lags", "mach_order", "mach_range", "mach_nominal"})
     if "n_lags" in md:
         spec.n_lags = int(_range_check("model", "n_lags", _plain("model", "n_lags", md["n_lags"], int), 1, 8))
@@ -397,6 +422,7 @@ def parse_study(data: dict) -> StudySpec:
                 "max_evals",
                 "search",
                 "mu_points",
+                "modes",
             },
         )
         r = RobustSpec()
@@ -476,6 +502,12 @@ def parse_study(data: dict) -> StudySpec:
             if rb["search"] not in ("corners", "pattern"):
                 raise StudyFileError(f"[robust] search: {rb['search']!r} is not 'corners' or 'pattern'")
             r.search = rb["search"]
+        if "modes" in rb:
+            m = rb["modes"]
+            if not isinstance(m, list) or not m or not all(isinstance(x, int) and not isinstance(x, bool)
+                                                           and x >= 1 for x in m):
+                raise StudyFileError(f"[robust] modes: expected a list of 1-based mode numbers, got {m!r}")
+            r.modes = list(m)
         if entry.has_fuel and not r.fuel_lb:
             raise StudyFileError("[robust] fuel: missing (the fuel states of the Table-3 rows)")
         if not r.has_structural:

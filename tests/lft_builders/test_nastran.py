@@ -197,7 +197,7 @@ def test_gaf_mkaero_order_on_bah():
 
 
 def test_gaf_bad_input(tmp_path):
-    with pytest.raises(ValueError, match="30 QHH matrices but the MKAERO1 cards give 16"):
+    with pytest.raises(ValueError, match="30 QHH matrices .* but the MKAERO cards give 16"):
         read_nastran_gaf(OP4, k=[0.001, 0.05, 0.1, 0.2, 0.5, 1.0, 1.2, 1.5], mach=[0.0, 0.2], refc_m=4.0)
     with pytest.raises(ValueError, match="REFC"):
         read_nastran_gaf(OP4, mkaero=read_bulk_aero(BDF)["mkaero1"])
