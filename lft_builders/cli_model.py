@@ -26,6 +26,11 @@ __all__ = ["add_model_arguments", "model_from_args", "parse_speeds", "user_margi
 def parse_speeds(text: str) -> list:
     """``"FROM:TO:N"`` (N equally spaced velocities) or a comma-separated list of velocities.
 
+    Parameters
+    ----------
+    text : str
+        The ``--speeds`` value.
+
     Raises
     ------
     ValueError
@@ -45,7 +50,13 @@ def parse_speeds(text: str) -> list:
 
 
 def add_model_arguments(p) -> None:
-    """Add the user-model flags (``--op4``, ``--bdf``, ``--f06``, ``--units``, ...) to a parser."""
+    """Add the user-model flags (``--op4``, ``--bdf``, ``--f06``, ``--units``, ...) to a parser.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The subcommand's parser.
+    """
     g = p.add_argument_group("your own model (instead of CASE)")
     g.add_argument("--op4", action="append", help="NASTRAN OUTPUT4 file with QHH/QHHL (and MHH, KHH, BHH); repeatable")
     g.add_argument("--bdf", help="bulk-data deck (MKAERO1/2, AERO, FLUTTER, FLFACT cards)")
@@ -65,7 +76,13 @@ def add_model_arguments(p) -> None:
 
 
 def model_from_args(args):
-    """CaseModel from the user-model flags (relative paths: the current directory)."""
+    """CaseModel from the user-model flags (relative paths: the current directory).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed flags of :func:`add_model_arguments` (and ``--mach``).
+    """
     from lft_builders.cases.user_model import ModelInputError, build_user_model, parse_model_table
 
     md = {"source": "nastran" if args.op4 else "matrices", "units": args.units}
@@ -96,7 +113,15 @@ def model_from_args(args):
 
 
 def flutter_lines(res, case) -> list:
-    """Extra output lines of ``mulft flutter`` on a user model: flutter mode, NASTRAN, warnings."""
+    """Extra output lines of ``mulft flutter`` on a user model: flutter mode, NASTRAN, warnings.
+
+    Parameters
+    ----------
+    res : FlutterResult
+        The flutter solution.
+    case : CaseModel
+        The user model (units, reference, dropped modes in its ``options`` / ``reference``).
+    """
     from lft_builders.units import unit_system
 
     u = unit_system(case.options.get("units", "m-N-s"))
@@ -120,7 +145,15 @@ def flutter_lines(res, case) -> list:
 
 
 def user_units_points(res, case) -> list:
-    """The flutter points' speed, dynamic pressure and density in the model's unit system."""
+    """The flutter points' speed, dynamic pressure and density in the model's unit system.
+
+    Parameters
+    ----------
+    res : FlutterResult
+        The flutter solution.
+    case : CaseModel
+        The user model (its ``options["units"]``).
+    """
     from lft_builders.units import unit_system
 
     u = unit_system(case.options.get("units", "m-N-s"))
@@ -137,6 +170,17 @@ def user_margin(case, unc: dict, *, certify: bool, modes=None) -> tuple:
     percent, ``damping`` (lo, hi)) on ``modes`` (1-based), as the study part
     :func:`lft_builders.study.user_parts.user_model_part` computes it (exact LFT certificate when
     the model has a stable start, else a p-k search reported as not certified).
+
+    Parameters
+    ----------
+    case : CaseModel
+        The user model.
+    unc : dict
+        Parsed ``--uncertain`` values (``mass``, ``stiffness`` [%], ``damping`` (lo, hi)).
+    certify : bool
+        Try the mu certificate.
+    modes : list of int, optional
+        1-based modes the parameters act on (None: all).
     """
     from types import SimpleNamespace
 

@@ -111,6 +111,11 @@ def unit_system(name) -> UnitSystem:
     """The :class:`UnitSystem` called ``name`` (``"m-N-s"``, ``"mm-N-s"``, ``"in-lbf-s"``, ``"ft-lbf-s"``;
     ``"SI"`` is ``"m-N-s"``); a :class:`UnitSystem` is returned unchanged.
 
+    Parameters
+    ----------
+    name : str or UnitSystem
+        The system's name.
+
     Raises
     ------
     ValueError

@@ -51,7 +51,19 @@ class DeckError(ValueError):
 
 @dataclass
 class Card:
-    """One bulk-data card: name, data fields (field 2 onwards, continuations appended) and origin."""
+    """One bulk-data card: name, data fields (field 2 onwards, continuations appended) and origin.
+
+    Attributes
+    ----------
+    name : str
+        Card name (upper case, ``*`` of the large-field form removed).
+    fields : list of str
+        Data fields 2 onwards, continuations appended, stripped.
+    path : str
+        File the card was read from.
+    line : int
+        1-based line of the card's first field in ``path``.
+    """
 
     name: str
     fields: list
@@ -92,7 +104,25 @@ class Card:
 
 @dataclass
 class FlutterCard:
-    """A FLUTTER card: method and the FLFACT sets it points to (values resolved when present)."""
+    """A FLUTTER card: method and the FLFACT sets it points to (values resolved when present).
+
+    Attributes
+    ----------
+    sid : int
+        FLUTTER set id.
+    method : str
+        Flutter method (``PK``, ``PKNL``, ``K``, ``KE``).
+    density_ratios, machs, velocities : list of float
+        Values of the FLFACT sets DENS, MACH and RFREQ/VEL (velocities in the deck's units).
+    imeth : str
+        Interpolation method field.
+    nvalue : int or None
+        Number of eigenvalues to output.
+    eps : float or None
+        Convergence tolerance.
+    where : str
+        File and line of the card (for messages).
+    """
 
     sid: int
     method: str
@@ -194,6 +224,16 @@ _SHORT_EXP = re.compile(r"^([+-]?(?:\d+\.?\d*|\.\d+))([+-]\d+)$")
 
 def nastran_float(s: str) -> float:
     """A NASTRAN real: ``1.5``, ``1.5E-3``, ``1.5D-3`` and the short forms ``1.5-3``, ``.7+2``.
+
+    Parameters
+    ----------
+    s : str
+        The field text.
+
+    Raises
+    ------
+    ValueError
+        Not a number.
 
     >>> nastran_float("1.5-3"), nastran_float(".25D+1"), nastran_float("7")
     (0.0015, 2.5, 7.0)

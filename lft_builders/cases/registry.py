@@ -77,8 +77,6 @@ class CaseModel:
         The options the case was built with (e.g. ``fuel_lb_per_tank``).
     model : object
         The underlying builder object (TypicalSection, BeamWing, HeavyStoreWing, ...).
-    registry_entry : CaseEntry or None
-        The entry of a case not in the registry (a user model); None: ``case_entry(name)``.
     """
 
     name: str
@@ -94,7 +92,6 @@ class CaseModel:
     rfa_options: dict = field(default_factory=dict)
     options: dict = field(default_factory=dict)
     model: object = field(default=None, repr=False)
-    registry_entry: object = field(default=None, repr=False)
     _rfa: object = field(default=None, repr=False)
 
     def rfa(self):
@@ -113,7 +110,7 @@ class CaseModel:
     @property
     def entry(self) -> "CaseEntry":
         """The registry entry of this case (its options and fuel capacity)."""
-        return self.registry_entry or case_entry(self.name)
+        return case_entry(self.name)
 
     @property
     def has_fuel(self) -> bool:

@@ -25,10 +25,12 @@ from pathlib import Path
 
 import numpy as np
 
+from lft_builders.cases.registry import CaseEntry, CaseModel
 from lft_builders.cases.user_sources import ModelInputError, load_matrices_source, load_nastran_source
 from lft_builders.units import unit_system
 
-__all__ = ["ModelInputError", "UserModelSpec", "parse_model_table", "build_user_model", "MODEL_KEYS"]
+__all__ = ["ModelInputError", "UserModelSpec", "UserCaseModel", "parse_model_table", "split_model_table",
+           "mode_numbers", "build_user_model", "MODEL_KEYS"]
 
 MODEL_KEYS = {"source", "op4", "bdf", "f06", "units", "modes", "drop_rigid_body", "drop_aero_free",
               "refc", "density", "density_ratio", "altitude_m", "mach", "speeds", "flutter_card",
@@ -38,7 +40,47 @@ MODEL_KEYS = {"source", "op4", "bdf", "f06", "units", "modes", "drop_rigid_body"
 
 @dataclass
 class UserModelSpec:
-    """A user model description (see :func:`parse_model_table` for the keys); paths absolute."""
+    """A user model description (see :func:`parse_model_table` for the keys); paths absolute.
+
+    Attributes
+    ----------
+    source : str
+        ``"nastran"`` (OP4 + deck + F06) or ``"matrices"`` (modal and aerodynamic files).
+    units : str
+        Unit system of the files and values (:func:`lft_builders.units.unit_system`).
+    op4 : list of str
+        OUTPUT4 files (nastran).
+    bdf, f06 : str or None
+        Bulk-data deck and F06 (nastran, optional).
+    modal, aero : str or None
+        Modal-matrix and aerodynamic-table files (matrices).
+    modes : list of int or None
+        1-based mode numbers to keep (None: all).
+    drop_rigid_body, drop_aero_free : bool
+        Drop modes below ``rigid_hz`` / modes without aerodynamic force.
+    refc : float or None
+        Reference chord (the deck's REFC when None).
+    density, density_ratio, altitude_m : float or None
+        Air density, ratio to the deck's RHOREF, or ISA altitude [m] (at most one).
+    mach : float or None
+        Aerodynamic Mach of the speed sweeps.
+    speeds : list of float or None
+        Velocities of the sweep (the FLUTTER card's when None).
+    flutter_card : int or None
+        FLUTTER card id of the deck.
+    rfa_k_max : float or None
+        Highest reduced frequency of the rational fit.
+    n_lags : int or None
+        Roger lag terms (4 when None).
+    damping_g : float or None
+        Structural damping g on all modes.
+    rigid_hz : float
+        Rigid-body frequency threshold [Hz].
+    title : str or None
+        Title of the case.
+    match_point : bool
+        Keep the table's Mach axis (Mach sweeps at ISA ``altitude_m``).
+    """
 
     source: str
     units: str = "m-N-s"
@@ -73,10 +115,29 @@ class UserModelSpec:
         the model's own flight condition): what a study holds in place of a registry entry."""
         from functools import partial
 
-        from lft_builders.cases.registry import CaseEntry
-
         return CaseEntry("user", partial(build_user_model, self), self.title or f"user model ({self.source})",
                          fixed_density=True)
+
+
+@dataclass
+class UserCaseModel(CaseModel):
+    """A user model as a case: a :class:`~lft_builders.cases.registry.CaseModel` whose registry
+    entry is its own description (no fuel state, its own flight condition).
+
+    Attributes
+    ----------
+    name, title, modal, table, altitude_m, rho_kgm3, speeds_mps, machs, mach, reference, rfa_options, options, model :
+        As in :class:`~lft_builders.cases.registry.CaseModel`.
+    spec : UserModelSpec
+        The description the model was built from.
+    """
+
+    spec: object = field(default=None, repr=False)
+
+    @property
+    def entry(self):
+        """The model's own entry (:meth:`UserModelSpec.case_entry`)."""
+        return self.spec.case_entry()
 
 
 def _err(key, msg):
@@ -162,13 +223,9 @@ def parse_model_table(md: dict, base_dir=".", *, n_lags=None) -> UserModelSpec:
                 raise _err(key, "missing (source = 'matrices' needs modal = ... and aero = ...)")
             setattr(spec, key, _path(md, key, base_dir))
     if "modes" in md:
-        m = md["modes"]
-        if not isinstance(m, list) or not m or not all(isinstance(x, int) and not isinstance(x, bool) and x >= 1
-                                                       for x in m):
-            raise _err("modes", f"expected a list of 1-based mode numbers, got {m!r}")
-        if len(set(m)) != len(m):
-            raise _err("modes", f"repeated mode numbers in {m}")
-        spec.modes = list(m)
+        spec.modes = mode_numbers("[model] modes", md["modes"])
+        if len(set(spec.modes)) != len(spec.modes):
+            raise _err("modes", f"repeated mode numbers in {spec.modes}")
     for key in ("drop_rigid_body", "drop_aero_free", "match_point"):
         if key in md:
             if not isinstance(md[key], bool):
@@ -207,11 +264,70 @@ def parse_model_table(md: dict, base_dir=".", *, n_lags=None) -> UserModelSpec:
     return spec
 
 
+def split_model_table(md: dict, base_dir="."):
+    """Split a study's ``[model]`` table into the user model it describes and the LFT options.
+
+    Parameters
+    ----------
+    md : dict
+        The ``[model]`` table of a study file.
+    base_dir : str or Path
+        Directory relative file names are resolved against (the study file's).
+
+    Returns
+    -------
+    (UserModelSpec or None, dict)
+        The user model (None: no ``source`` key, an embedded case) and the remaining keys
+        (``n_lags``, ``mach_order``, ...).
+
+    Raises
+    ------
+    ModelInputError
+        A bad user-model key or value (the message names the key).
+    """
+    if "source" not in md:
+        return None, md
+    n_lags = md.get("n_lags")
+    user = parse_model_table({k: v for k, v in md.items() if k in MODEL_KEYS}, base_dir,
+                             n_lags=n_lags if isinstance(n_lags, int) and not isinstance(n_lags, bool) else None)
+    return user, {k: v for k, v in md.items() if k not in MODEL_KEYS}
+
+
+def mode_numbers(where: str, value):
+    """A validated list of 1-based mode numbers (None stays None).
+
+    Parameters
+    ----------
+    where : str
+        Table and key for the message, e.g. ``"[robust] modes"``.
+    value : list of int or None
+        The value read.
+
+    Raises
+    ------
+    ModelInputError
+        Not a non-empty list of positive integers.
+    """
+    if value is None:
+        return None
+    if not isinstance(value, list) or not value or not all(
+            isinstance(x, int) and not isinstance(x, bool) and x >= 1 for x in value):
+        raise ModelInputError(f"{where}: expected a list of 1-based mode numbers, got {value!r}")
+    return list(value)
+
+
 # ------------------------------------------------------------------------------ building
 
 
 def build_user_model(spec: UserModelSpec, *, name: str = "user"):
     """Read the files of ``spec`` and return a :class:`~lft_builders.cases.registry.CaseModel`.
+
+    Parameters
+    ----------
+    spec : UserModelSpec
+        The validated description (:func:`parse_model_table`).
+    name : str
+        Name of the case (``"user"``).
 
     Returns
     -------
@@ -225,8 +341,6 @@ def build_user_model(spec: UserModelSpec, *, name: str = "user"):
     ModelInputError, OP4Error, DeckError, FileNotFoundError
         Inconsistent or unreadable inputs (file and item named).
     """
-    from lft_builders.cases.registry import CaseModel
-
     from lft_builders.aero.bulk_data import DeckError
 
     u = unit_system(spec.units)
@@ -273,14 +387,13 @@ def build_user_model(spec: UserModelSpec, *, name: str = "user"):
                "deck": None if deck is None else _deck_summary(deck, fc), "source": spec.source,
                "files": [f for f in (spec.op4 + [spec.bdf, spec.f06, spec.modal, spec.aero]) if f]}
     title = spec.title or f"user model ({spec.source}: {os.path.basename((spec.op4 or [spec.aero])[0])})"
-    return CaseModel(name, title, modal, table, alt, rho, speeds, None, mach, ref, rfa, options, None,
-                     spec.case_entry())
+    return UserCaseModel(name, title, modal, table, alt, rho, speeds, None, mach, ref, rfa, options, None,
+                         spec=spec)
 
 
 def _match_point_case(spec, modal, table, keep, dropped, ref, u, name, deck, fc):
     """CaseModel keeping the Mach axis: Mach sweeps at ISA ``altitude_m``."""
     from lft_builders import atmosphere
-    from lft_builders.cases.registry import CaseModel
 
     if table.mach.size < 2:
         raise _err("match_point", f"needs a table with two Mach numbers or more, got {table.mach.tolist()}")
@@ -299,8 +412,8 @@ def _match_point_case(spec, modal, table, keep, dropped, ref, u, name, deck, fc)
                "deck": None if deck is None else _deck_summary(deck, fc), "source": spec.source,
                "match_point": True, "files": [f for f in (spec.op4 + [spec.bdf, spec.f06, spec.modal, spec.aero]) if f]}
     title = spec.title or f"user model ({spec.source}, match point at {alt:g} m)"
-    return CaseModel(name, title, modal, table, alt, float(atmosphere.density_kgm3(alt)), speeds,
-                     np.linspace(lo, hi, 41), None, ref, rfa, options, None, spec.case_entry())
+    return UserCaseModel(name, title, modal, table, alt, float(atmosphere.density_kgm3(alt)), speeds,
+                         np.linspace(lo, hi, 41), None, ref, rfa, options, None, spec=spec)
 
 
 def _select_modes(spec, modal, table):

@@ -73,7 +73,15 @@ def _first(mats, names):
 
 
 def load_nastran_source(spec, u) -> dict:
-    """Modal model, GAF table, deck and F06 reference of a ``source = "nastran"`` spec (SI)."""
+    """Modal model, GAF table, deck and F06 reference of a ``source = "nastran"`` spec (SI).
+
+    Parameters
+    ----------
+    spec : UserModelSpec
+        The validated description (:mod:`lft_builders.cases.user_model`).
+    u : UnitSystem
+        Unit system of the files (:func:`lft_builders.units.unit_system`).
+    """
     from lft_builders.aero.bulk_data import read_deck
     from lft_builders.aero.nastran import read_f06_eigenvalues, read_nastran_gaf, read_op4
     from lft_builders.modal import ModalModel
@@ -203,7 +211,15 @@ def _aero_csv(path):
 
 
 def load_matrices_source(spec, u) -> dict:
-    """Modal model and GAF table of a ``source = "matrices"`` spec (SI)."""
+    """Modal model and GAF table of a ``source = "matrices"`` spec (SI).
+
+    Parameters
+    ----------
+    spec : UserModelSpec
+        The validated description (:mod:`lft_builders.cases.user_model`).
+    u : UnitSystem
+        Unit system of the files (:func:`lft_builders.units.unit_system`).
+    """
     from lft_builders import io
     from lft_builders.aero.table import GAFTable
     from lft_builders.modal import ModalModel

@@ -105,6 +105,17 @@ def point_shape(res, mode: int, i: int, t: float) -> np.ndarray | None:
 
     The two stored vectors are phase-aligned (the second rotated onto the first) and interpolated
     linearly; None when the result holds no eigenvectors.
+
+    Parameters
+    ----------
+    res : FlutterResult
+        A result with eigenvectors.
+    mode : int
+        Branch index.
+    i : int
+        Sweep index of the first point.
+    t : float
+        Fraction in [0, 1] between points ``i`` and ``i + 1``.
     """
     E = getattr(res, "eigenvector", None)
     if E is None:
@@ -123,6 +134,11 @@ def tracking_mac(res) -> np.ndarray:
 
     NaN where an eigenvector is missing. Values near 1 mean a smooth track; a value below about
     0.8 flags a point where the tracking may have switched branches.
+
+    Parameters
+    ----------
+    res : FlutterResult
+        A result with eigenvectors.
     """
     E = getattr(res, "eigenvector", None)
     if E is None:

@@ -302,7 +302,7 @@ def parse_study(data: dict, base_dir=".") -> StudySpec:
     StudySpec
     """
     from lft_builders.cases.registry import case_entry, case_names
-    from lft_builders.cases.user_model import MODEL_KEYS, ModelInputError, parse_model_table
+    from lft_builders.cases.user_model import ModelInputError, mode_numbers, split_model_table
 
     if not isinstance(data, dict):
         raise StudyFileError("a study must be a TOML table")
@@ -316,18 +316,14 @@ def parse_study(data: dict, base_dir=".") -> StudySpec:
     if st is None:
         raise StudyFileError('missing table [study] (with at least case = "...")')
     _check_keys("study", st, {"title", "case", "altitude", "altitude_m", "altitude_ft", "aero"})
-    md = data.get("model", {})
-    user = None
-    if "source" in md:  # the user's own model (lft_builders.cases.user_model) instead of a case
+    try:  # [model] source = ...: the user's own model (lft_builders.cases.user_model) instead of a case
+        user, md = split_model_table(data.get("model", {}), base_dir)
+        modes = None if "robust" not in data else mode_numbers("[robust] modes", data["robust"].get("modes"))
+    except ModelInputError as exc:
+        raise StudyFileError(str(exc)) from None
+    if user is not None:
         if "case" in st:
             raise StudyFileError("[study] case: give either case or [model] source, not both")
-        n_lags = md.get("n_lags")
-        try:
-            user = parse_model_table({k: v for k, v in md.items() if k in MODEL_KEYS}, base_dir,
-                                     n_lags=n_lags if isinstance(n_lags, int) else None)
-        except ModelInputError as exc:
-            raise StudyFileError(str(exc)) from None
-        md = {k: v for k, v in md.items() if k not in MODEL_KEYS}
         st = dict(st, case="user")
     if "case" not in st:
         raise StudyFileError("[study] case: missing (one of " + ", ".join(case_names()) + ")")
@@ -502,12 +498,7 @@ def parse_study(data: dict, base_dir=".") -> StudySpec:
             if rb["search"] not in ("corners", "pattern"):
                 raise StudyFileError(f"[robust] search: {rb['search']!r} is not 'corners' or 'pattern'")
             r.search = rb["search"]
-        if "modes" in rb:
-            m = rb["modes"]
-            if not isinstance(m, list) or not m or not all(isinstance(x, int) and not isinstance(x, bool)
-                                                           and x >= 1 for x in m):
-                raise StudyFileError(f"[robust] modes: expected a list of 1-based mode numbers, got {m!r}")
-            r.modes = list(m)
+        r.modes = modes
         if entry.has_fuel and not r.fuel_lb:
             raise StudyFileError("[robust] fuel: missing (the fuel states of the Table-3 rows)")
         if not r.has_structural:

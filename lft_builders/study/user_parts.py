@@ -34,7 +34,27 @@ def _f(x):
 
 @dataclass
 class UserModelReport:
-    """What :func:`user_model_part` found (see the module docstring)."""
+    """What :func:`user_model_part` found (see the module docstring).
+
+    Attributes
+    ----------
+    units : str
+        The model's unit system.
+    pk : FlutterResult
+        The p-k sweep.
+    comparison : dict
+        Comparison with NASTRAN's F06 flutter point and frequencies.
+    robust : dict or None
+        The robust speed search (:func:`robust_speed_search`), None without ``[robust]``.
+    warnings : list of str
+        Honesty warnings (flutter k outside the table).
+    model : dict
+        Summary of the model (options, density, Mach, speeds).
+    time_s : float
+        Run time [s].
+    notes : list of str
+        Further remarks (e.g. unstable at the first speed).
+    """
 
     units: str
     pk: object
@@ -183,7 +203,17 @@ def _pk_speed(case, structural, values, rho):
 
 
 def robust_speed_search(ctx, case, rho) -> dict:
-    """Lowest / highest flutter speed over the structural box (see the module docstring)."""
+    """Lowest / highest flutter speed over the structural box (see the module docstring).
+
+    Parameters
+    ----------
+    ctx : StudyContext
+        The study context (its ``spec.robust`` box and ``modes``).
+    case : CaseModel
+        The user model.
+    rho : float
+        Air density of the sweeps [kg/m^3].
+    """
     import itertools
 
     structural, names = _structural_params(ctx, case)
@@ -251,7 +281,13 @@ def _certify_q(case, structural, rho, v_low):
 
 
 def user_model_part(ctx) -> UserModelReport:
-    """Flutter point, flutter mode, NASTRAN comparison and robust search on the user's model."""
+    """Flutter point, flutter mode, NASTRAN comparison and robust search on the user's model.
+
+    Parameters
+    ----------
+    ctx : StudyContext
+        The study context of a user model.
+    """
     from lft_builders.flutter.pk import pk_method
 
     t0 = time.perf_counter()
