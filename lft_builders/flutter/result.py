@@ -161,7 +161,7 @@ class FlutterResult:
             "unstable_at_start": list(self.unstable_at_start),
             "notes": {k: (v if isinstance(v, (str, int, float, bool, type(None))) else str(v))
                       for k, v in self.notes.items()},
-            "eigenvector": None if self.eigenvector is None else _clean(
+            "eigenvector": None if self.eigenvector is None else json_array(
                 self.eigenvector.reshape(self.eigenvector.shape[0], -1)),
             "eigenvector_shape": None if self.eigenvector is None else list(self.eigenvector.shape),
             "k_table_range": None if self.k_table_range is None else [float(x) for x in self.k_table_range],
