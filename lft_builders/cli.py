@@ -27,8 +27,10 @@ import sys
 import numpy as np
 
 import mulft
+from lft_builders.cli_model import parse_uncertain
+from mulft.serialize import json_tree
 
-__all__ = ["main", "build_parser", "parse_uncertain"]
+__all__ = ["main", "build_parser"]
 
 
 def _json_default(obj):
@@ -41,19 +43,9 @@ def _json_default(obj):
     raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
 
 
-def _clean(x):
-    if isinstance(x, float) and not np.isfinite(x):
-        return None
-    if isinstance(x, dict):
-        return {k: _clean(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_clean(v) for v in x]
-    return x
-
-
 def _emit(payload: dict, text: str, as_json: bool) -> None:
     if as_json:
-        print(json.dumps(_clean(payload), indent=2, default=_json_default))
+        print(json.dumps(json_tree(payload), indent=2, default=_json_default))
     else:
         print(text)
 
@@ -216,54 +208,6 @@ def _cmd_flutter(args) -> int:
 
 
 # ------------------------------------------------------------------------------ margin
-
-
-def parse_uncertain(text: str | None) -> dict:
-    """``"mass=5,damping=0.03,stiffness=10,fuel=200"`` -> dict of ranges.
-
-    Parameters
-    ----------
-    text : str or None
-        Comma-separated ``name=value`` items (None or empty: no uncertainty).
-
-    Returns
-    -------
-    dict
-        Parameter name -> range.
-
-    ``mass`` [+- %], ``stiffness`` [+- %], ``fuel`` [+- lb, heavy store], ``damping`` = upper g
-    (range [0, g]) or ``lo:hi``.
-
-    >>> parse_uncertain("mass=5%,damping=0:0.03,stiffness=10")
-    {'mass': 5.0, 'damping': (0.0, 0.03), 'stiffness': 10.0}
-    """
-    out = {}
-    if not text:
-        return out
-    for item in text.split(","):
-        item = item.strip()
-        if not item:
-            continue
-        if "=" not in item:
-            raise ValueError(f"--uncertain: expected name=value, got {item!r}")
-        name, val = (s.strip() for s in item.split("=", 1))
-        if name not in ("mass", "damping", "stiffness", "fuel"):
-            raise ValueError(f"--uncertain: unknown parameter {name!r} (mass, damping, stiffness, fuel)")
-        try:
-            if name == "damping":
-                parts = [float(v) for v in val.split(":")]
-                rng = (0.0, parts[0]) if len(parts) == 1 else tuple(parts)
-                if len(rng) != 2 or not rng[0] < rng[1] or not all(np.isfinite(rng)):
-                    raise ValueError
-                out[name] = (float(rng[0]), float(rng[1]))
-            else:
-                v = float(val.rstrip("%").removesuffix("lb").strip())
-                if not np.isfinite(v) or v <= 0:
-                    raise ValueError
-                out[name] = v
-        except ValueError:
-            raise ValueError(f"--uncertain: bad value for {name}: {val!r}") from None
-    return out
 
 
 def _cmd_margin(args) -> int:

@@ -19,8 +19,56 @@ import re
 
 import numpy as np
 
-__all__ = ["add_model_arguments", "model_from_args", "parse_speeds", "user_margin", "flutter_lines",
+__all__ = ["add_model_arguments", "model_from_args", "parse_speeds", "parse_uncertain", "user_margin", "flutter_lines",
            "user_units_points"]
+
+
+def parse_uncertain(text: str | None) -> dict:
+    """``"mass=5,damping=0.03,stiffness=10,fuel=200"`` -> dict of ranges.
+
+    Parameters
+    ----------
+    text : str or None
+        Comma-separated ``name=value`` items (None or empty: no uncertainty).
+
+    Returns
+    -------
+    dict
+        Parameter name -> range.
+
+    ``mass`` [+- %], ``stiffness`` [+- %], ``fuel`` [+- lb, heavy store], ``damping`` = upper g
+    (range [0, g]) or ``lo:hi``.
+
+    >>> parse_uncertain("mass=5%,damping=0:0.03,stiffness=10")
+    {'mass': 5.0, 'damping': (0.0, 0.03), 'stiffness': 10.0}
+    """
+    out = {}
+    if not text:
+        return out
+    for item in text.split(","):
+        item = item.strip()
+        if not item:
+            continue
+        if "=" not in item:
+            raise ValueError(f"--uncertain: expected name=value, got {item!r}")
+        name, val = (s.strip() for s in item.split("=", 1))
+        if name not in ("mass", "damping", "stiffness", "fuel"):
+            raise ValueError(f"--uncertain: unknown parameter {name!r} (mass, damping, stiffness, fuel)")
+        try:
+            if name == "damping":
+                parts = [float(v) for v in val.split(":")]
+                rng = (0.0, parts[0]) if len(parts) == 1 else tuple(parts)
+                if len(rng) != 2 or not rng[0] < rng[1] or not all(np.isfinite(rng)):
+                    raise ValueError
+                out[name] = (float(rng[0]), float(rng[1]))
+            else:
+                v = float(val.rstrip("%").removesuffix("lb").strip())
+                if not np.isfinite(v) or v <= 0:
+                    raise ValueError
+                out[name] = v
+        except ValueError:
+            raise ValueError(f"--uncertain: bad value for {name}: {val!r}") from None
+    return out
 
 
 def parse_speeds(text: str) -> list:

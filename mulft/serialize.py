@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["json_float", "json_array"]
+__all__ = ["json_float", "json_array", "json_tree"]
 
 
 def json_float(x, *, inf_as: str | None = "string"):
@@ -76,3 +76,37 @@ def json_array(a, *, inf_as: str | None = None):
         return a.tolist()
     return [json_array(r, inf_as=inf_as) for r in a] if a.ndim > 1 else [
         json_float(x, inf_as=inf_as) if a.dtype.kind == "f" else x for x in a.tolist()]
+
+
+def json_tree(x):
+    """A nested result (dicts, lists, tuples, numpy scalars and arrays) with every non-finite float
+    replaced by ``None``, numpy scalars by Python numbers and arrays by lists.
+
+    Parameters
+    ----------
+    x : object
+        The tree; other leaves (str, bool, None, objects) pass through unchanged.
+
+    Returns
+    -------
+    object
+        The same tree, JSON-safe where it held numbers (dictionary keys become strings).
+
+    Examples
+    --------
+    >>> json_tree({"a": [1.0, float("inf")], 2: np.float64(3.5), "n": np.int64(4)})
+    {'a': [1.0, None], '2': 3.5, 'n': 4}
+    """
+    if isinstance(x, dict):
+        return {str(k): json_tree(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [json_tree(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return json_tree(x.tolist())
+    if isinstance(x, (bool, np.bool_)):
+        return bool(x)
+    if isinstance(x, (np.floating, float)):
+        return float(x) if np.isfinite(x) else None
+    if isinstance(x, np.integer):
+        return int(x)
+    return x

@@ -25,7 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from lft_builders.cases.registry import CaseEntry, CaseModel
+from lft_builders.cases.entry import CaseEntry
+from lft_builders.cases.registry import CaseModel
 from lft_builders.cases.user_sources import ModelInputError, load_matrices_source, load_nastran_source
 from lft_builders.units import unit_system
 
@@ -111,7 +112,7 @@ class UserModelSpec:
         return dict(self.__dict__)
 
     def case_entry(self):
-        """A :class:`~lft_builders.cases.registry.CaseEntry` building this model (no fuel state,
+        """A :class:`~lft_builders.cases.entry.CaseEntry` building this model (no fuel state,
         the model's own flight condition): what a study holds in place of a registry entry."""
         from functools import partial
 

@@ -34,6 +34,8 @@ from pathlib import Path
 
 import numpy as np
 
+from mulft.serialize import json_tree
+
 __all__ = ["GustStudyResult", "run_gust_study", "parse_gust_study"]
 
 _GUST_KEYS = {"output", "band_hz", "dt_s", "n_samples", "profiles", "discrete", "turbulence",
@@ -173,7 +175,7 @@ class GustStudyResult:
         out.mkdir(parents=True, exist_ok=True)
         files = {"report": str(out / "report.json"), "png": []}
         with open(files["report"], "w") as fh:
-            json.dump(_clean(self.to_dict()), fh, indent=1)
+            json.dump(json_tree(self.to_dict()), fh, indent=1)
         plots = [("frequency_response.png", lambda ax: self.frequency.plot(ax)),
                  ("discrete_gusts.png", lambda ax: self.discrete.plot(ax)),
                  ("worst_case_gain.png", lambda ax: self.worst_gain.plot(ax))]
@@ -194,19 +196,6 @@ class GustStudyResult:
         files["png"].append(str(out / "matched_filter_fig14.png"))
         return files
 
-
-def _clean(x):
-    if isinstance(x, dict):
-        return {str(k): _clean(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_clean(v) for v in x]
-    if isinstance(x, (np.floating, float)):
-        return float(x) if np.isfinite(x) else None
-    if isinstance(x, np.integer):
-        return int(x)
-    if isinstance(x, np.ndarray):
-        return _clean(x.tolist())
-    return x
 
 
 def run_gust_study(data: dict, out_dir=None) -> GustStudyResult:
@@ -290,7 +279,7 @@ def run_gust_study_cli(data: dict, args) -> int:
     out = args.out or Path(args.file).stem + "_report"  # in the working directory
     res = run_gust_study(data, out)
     if getattr(args, "json", False):
-        print(json.dumps(_clean({"report": res.files, **res.to_dict()}), indent=1))
+        print(json.dumps(json_tree({"report": res.files, **res.to_dict()}), indent=1))
     else:
         print(res.summary() + f"\n\nreport written to {res.files['report']} "
               f"({len(res.files['png'])} PNG)")

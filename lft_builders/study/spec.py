@@ -47,33 +47,26 @@ Examples
 >>> parse_study({"study": {"case": "goland", "altitude": "3 parsec"}})
 Traceback (most recent call last):
 ...
-lft_builders.study.spec.StudyFileError: [study] altitude: unknown unit 'parsec' (a length: m, ft, km)
+lft_builders.study.values.StudyFileError: [study] altitude: unknown unit 'parsec' (a length: m, ft, km)
 """
 
 from __future__ import annotations
 
-import math
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from lft_builders.study.values import (
+    StudyFileError,
+    check_keys,
+    fuel_value,
+    no_fuel,
+    number_list,
+    plain,
+    quantity,
+    range_check,
+)
+
 __all__ = ["StudyFileError", "StudySpec", "RobustSpec", "load_study", "parse_study", "load_toml"]
-
-LB_PER_KG = 1 / 0.45359237
-
-_UNITS = {
-    "length": ({"m": 1.0, "ft": 0.3048, "km": 1000.0}, "m"),
-    "mass": ({"lb": 1.0, "lbs": 1.0, "kg": LB_PER_KG}, "lb"),
-    "percent": ({"%": 1.0, "percent": 1.0}, "%"),
-    "damping": ({"g": 1.0, "": 1.0}, "g"),
-    "mach": ({"": 1.0}, ""),
-}
-_NUM = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(\S*)\s*$")
-
-
-class StudyFileError(ValueError):
-    """A study file is missing, not TOML, or has a bad table, key, unit or value."""
-
 
 @dataclass
 class RobustSpec:
@@ -199,91 +192,6 @@ def load_study(path) -> StudySpec:
 # ------------------------------------------------------------------------------ values
 
 
-def _where(table, key):
-    return f"[{table}] {key}"
-
-
-def _quantity(table, key, v, dim):
-    units, default = _UNITS[dim]
-    if isinstance(v, bool):
-        raise StudyFileError(f"{_where(table, key)}: expected a number, got a boolean")
-    if isinstance(v, (int, float)):
-        x = float(v)
-    elif isinstance(v, str):
-        m = _NUM.match(v)
-        if not m:
-            raise StudyFileError(f"{_where(table, key)}: cannot read {v!r} as '<number> <unit>'")
-        unit = m.group(2).strip()
-        if unit not in units:
-            names = ", ".join(u for u in units if u) or "none (dimensionless)"
-            raise StudyFileError(f"{_where(table, key)}: unknown unit {unit!r} (a {dim}: {names})")
-        x = float(m.group(1)) * units[unit]
-    else:
-        raise StudyFileError(
-            f"{_where(table, key)}: expected a number or a '<number> <unit>' string, got {type(v).__name__}"
-        )
-    if not math.isfinite(x):
-        raise StudyFileError(f"{_where(table, key)}: must be finite, got {v!r}")
-    return x
-
-
-def _plain(table, key, v, kind=float):
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise StudyFileError(
-            f"{_where(table, key)}: expected a plain number (the unit is in the key name), got {v!r}"
-        )
-    if kind is int:
-        if float(v) != int(v):
-            raise StudyFileError(f"{_where(table, key)}: expected an integer, got {v!r}")
-        return int(v)
-    if not math.isfinite(float(v)):
-        raise StudyFileError(f"{_where(table, key)}: must be finite, got {v!r}")
-    return float(v)
-
-
-def _list(table, key, v, dim, n=None):
-    if not isinstance(v, list):
-        v = [v]
-    if n is not None and len(v) != n:
-        raise StudyFileError(f"{_where(table, key)}: expected {n} values, got {len(v)}")
-    if not v:
-        raise StudyFileError(f"{_where(table, key)}: empty list")
-    return [_quantity(table, key, x, dim) for x in v]
-
-
-def _range_check(table, key, x, lo=None, hi=None, lo_open=False, what=""):
-    bad = (lo is not None and (x <= lo if lo_open else x < lo)) or (hi is not None and x > hi)
-    if bad:
-        rng = (
-            f"{'(' if lo_open else '['}{'-inf' if lo is None else f'{lo:g}'}, "
-            f"{'inf' if hi is None else f'{hi:g}'}]"
-        )
-        raise StudyFileError(f"{_where(table, key)}: {x:g}{what} is out of range {rng}")
-    return x
-
-
-def _check_keys(table, got, allowed):
-    unknown = sorted(set(got) - set(allowed))
-    if unknown:
-        raise StudyFileError(f"[{table}]: unknown key(s) {unknown}; allowed: {sorted(allowed)}")
-
-
-def _fuel(table, key, v, capacity_lb):
-    x = _quantity(table, key, v, "mass")
-    return _range_check(table, key, x, 0.0, capacity_lb, what=" lb/tank")
-
-
-def _no_fuel(what):
-    """Error text: which cases have a fuel state (from the registry)."""
-    from lft_builders.cases.registry import fuel_case_names
-
-    names = " / ".join(fuel_case_names())
-    return f"{what}: only the {names} case has"
-
-
-# ------------------------------------------------------------------------------ schema
-
-
 _TABLES = {"study", "model", "nominal", "robust", "fuel_sweep"}
 
 
@@ -315,7 +223,7 @@ def parse_study(data: dict, base_dir=".") -> StudySpec:
     st = data.get("study")
     if st is None:
         raise StudyFileError('missing table [study] (with at least case = "...")')
-    _check_keys("study", st, {"title", "case", "altitude", "altitude_m", "altitude_ft", "aero"})
+    check_keys("study", st, {"title", "case", "altitude", "altitude_m", "altitude_ft", "aero"})
     try:  # [model] source = ...: the user's own model (lft_builders.cases.user_model) instead of a case
         user, md = split_model_table(data.get("model", {}), base_dir)
         modes = None if "robust" not in data else mode_numbers("[robust] modes", data["robust"].get("modes"))
@@ -344,11 +252,11 @@ def parse_study(data: dict, base_dir=".") -> StudySpec:
     if alt_keys:
         k = alt_keys[0]
         alt = (
-            _quantity("study", k, st[k], "length")
+            quantity("study", k, st[k], "length")
             if k == "altitude"
-            else _plain("study", k, st[k]) * (0.3048 if k == "altitude_ft" else 1.0)
+            else plain("study", k, st[k]) * (0.3048 if k == "altitude_ft" else 1.0)
         )
-        spec.altitude_m = _range_check("study", k, alt, -610.0, 20000.0, what=" m")
+        spec.altitude_m = range_check("study", k, alt, -610.0, 20000.0, what=" m")
     if user is not None and user.match_point:  # one altitude for the model and the study
         if alt_keys and user.altitude_m is not None and abs(user.altitude_m - spec.altitude_m) > 1e-9:
             raise StudyFileError("[model] altitude_m: differs from the [study] altitude")
@@ -364,23 +272,23 @@ def parse_study(data: dict, base_dir=".") -> StudySpec:
             raise StudyFileError(f"[study] aero: {st['aero']!r} is not one of {choices}")
         spec.aero = st["aero"]
 
-    _check_keys("model", md, {"n_lags", "mach_order", "mach_range", "mach_nominal"})
+    check_keys("model", md, {"n_lags", "mach_order", "mach_range", "mach_nominal"})
     if "n_lags" in md:
-        spec.n_lags = int(_range_check("model", "n_lags", _plain("model", "n_lags", md["n_lags"], int), 1, 8))
+        spec.n_lags = int(range_check("model", "n_lags", plain("model", "n_lags", md["n_lags"], int), 1, 8))
     if "mach_order" in md:
         spec.mach_order = int(
-            _range_check("model", "mach_order", _plain("model", "mach_order", md["mach_order"], int), 1, 5)
+            range_check("model", "mach_order", plain("model", "mach_order", md["mach_order"], int), 1, 5)
         )
     if "mach_range" in md:
-        lo, hi = _list("model", "mach_range", md["mach_range"], "mach", n=2)
-        _range_check("model", "mach_range", lo, 0.0, 0.99, lo_open=True)
-        _range_check("model", "mach_range", hi, 0.0, 0.99, lo_open=True)
+        lo, hi = number_list("model", "mach_range", md["mach_range"], "mach", n=2)
+        range_check("model", "mach_range", lo, 0.0, 0.99, lo_open=True)
+        range_check("model", "mach_range", hi, 0.0, 0.99, lo_open=True)
         if not lo < hi:
             raise StudyFileError(f"[model] mach_range: need low < high, got [{lo:g}, {hi:g}]")
         spec.mach_range = (lo, hi)
     if "mach_nominal" in md:
-        mn = _quantity("model", "mach_nominal", md["mach_nominal"], "mach")
-        spec.mach_nominal = _range_check("model", "mach_nominal", mn, 0.0, 0.99, lo_open=True)
+        mn = quantity("model", "mach_nominal", md["mach_nominal"], "mach")
+        spec.mach_nominal = range_check("model", "mach_nominal", mn, 0.0, 0.99, lo_open=True)
     if (
         spec.mach_range
         and spec.mach_nominal is not None
@@ -391,20 +299,20 @@ def parse_study(data: dict, base_dir=".") -> StudySpec:
         )
 
     nm = data.get("nominal", {})
-    _check_keys("nominal", nm, {"fuel", "selected_machs"})
+    check_keys("nominal", nm, {"fuel", "selected_machs"})
     if "fuel" in nm:
         if not entry.has_fuel:
-            raise StudyFileError(_no_fuel("[nominal] fuel") + " a fuel state")
-        spec.nominal_fuel_lb = _fuel("nominal", "fuel", nm["fuel"], capacity)
+            raise StudyFileError(no_fuel("[nominal] fuel") + " a fuel state")
+        spec.nominal_fuel_lb = fuel_value("nominal", "fuel", nm["fuel"], capacity)
     if "selected_machs" in nm:
-        ms = _list("nominal", "selected_machs", nm["selected_machs"], "mach")
+        ms = number_list("nominal", "selected_machs", nm["selected_machs"], "mach")
         for m in ms:
-            _range_check("nominal", "selected_machs", m, 0.0, 0.99, lo_open=True)
+            range_check("nominal", "selected_machs", m, 0.0, 0.99, lo_open=True)
         spec.selected_machs = ms
 
     rb = data.get("robust")
     if rb is not None:
-        _check_keys(
+        check_keys(
             "robust",
             rb,
             {
@@ -425,17 +333,17 @@ def parse_study(data: dict, base_dir=".") -> StudySpec:
         if not entry.has_fuel:
             for k in ("fuel", "fuel_uncertainty"):
                 if k in rb:
-                    raise StudyFileError(_no_fuel(f"[robust] {k}") + ' a fuel state (use mass = "<p> %")')
+                    raise StudyFileError(no_fuel(f"[robust] {k}") + ' a fuel state (use mass = "<p> %")')
         if "fuel" in rb:
             r.fuel_lb = [
-                _fuel("robust", "fuel", v, capacity)
+                fuel_value("robust", "fuel", v, capacity)
                 for v in (rb["fuel"] if isinstance(rb["fuel"], list) else [rb["fuel"]])
             ]
         if "fuel_uncertainty" in rb:
-            r.fuel_uncertainty_lb = _range_check(
+            r.fuel_uncertainty_lb = range_check(
                 "robust",
                 "fuel_uncertainty",
-                _quantity("robust", "fuel_uncertainty", rb["fuel_uncertainty"], "mass"),
+                quantity("robust", "fuel_uncertainty", rb["fuel_uncertainty"], "mass"),
                 0.0,
                 0.5 * capacity,
                 what=" lb",
@@ -449,26 +357,26 @@ def parse_study(data: dict, base_dir=".") -> StudySpec:
         if "mass" in rb:
             if entry.has_fuel:
                 raise StudyFileError(f"[robust] mass: the {case} case takes fuel_uncertainty instead")
-            r.mass_percent = _range_check(
-                "robust", "mass", _quantity("robust", "mass", rb["mass"], "percent"), 0.0, 50.0, what=" %"
+            r.mass_percent = range_check(
+                "robust", "mass", quantity("robust", "mass", rb["mass"], "percent"), 0.0, 50.0, what=" %"
             )
         if "damping" in rb:
             d = rb["damping"]
             lo, hi = (
-                _list("robust", "damping", d, "damping", n=2)
+                number_list("robust", "damping", d, "damping", n=2)
                 if isinstance(d, list)
-                else (0.0, _quantity("robust", "damping", d, "damping"))
+                else (0.0, quantity("robust", "damping", d, "damping"))
             )
-            _range_check("robust", "damping", lo, -0.1, 0.5)
-            _range_check("robust", "damping", hi, -0.1, 0.5)
+            range_check("robust", "damping", lo, -0.1, 0.5)
+            range_check("robust", "damping", hi, -0.1, 0.5)
             if not lo < hi:
                 raise StudyFileError(f"[robust] damping: need low < high, got [{lo:g}, {hi:g}]")
             r.damping = (lo, hi)
         if "stiffness" in rb:
-            r.stiffness_percent = _range_check(
+            r.stiffness_percent = range_check(
                 "robust",
                 "stiffness",
-                _quantity("robust", "stiffness", rb["stiffness"], "percent"),
+                quantity("robust", "stiffness", rb["stiffness"], "percent"),
                 0.0,
                 50.0,
                 what=" %",
@@ -479,19 +387,19 @@ def parse_study(data: dict, base_dir=".") -> StudySpec:
             r.certify = rb["certify"]
         if "certify_pieces" in rb:
             r.certify_pieces = int(
-                _range_check("robust", "certify_pieces",
-                             _plain("robust", "certify_pieces", rb["certify_pieces"], int), 1, 200)
+                range_check("robust", "certify_pieces",
+                             plain("robust", "certify_pieces", rb["certify_pieces"], int), 1, 200)
             )
         if "max_evals" in rb:
             r.max_evals = int(
-                _range_check(
-                    "robust", "max_evals", _plain("robust", "max_evals", rb["max_evals"], int), 1, 500
+                range_check(
+                    "robust", "max_evals", plain("robust", "max_evals", rb["max_evals"], int), 1, 500
                 )
             )
         if "mu_points" in rb:
             r.mu_points = int(
-                _range_check(
-                    "robust", "mu_points", _plain("robust", "mu_points", rb["mu_points"], int), 0, 400
+                range_check(
+                    "robust", "mu_points", plain("robust", "mu_points", rb["mu_points"], int), 0, 400
                 )
             )
         if "search" in rb:
@@ -509,13 +417,13 @@ def parse_study(data: dict, base_dir=".") -> StudySpec:
 
     fs = data.get("fuel_sweep")
     if fs is not None:
-        _check_keys("fuel_sweep", fs, {"fuel"})
+        check_keys("fuel_sweep", fs, {"fuel"})
         if not entry.has_fuel:
-            raise StudyFileError(_no_fuel("[fuel_sweep]") + " a fuel state")
+            raise StudyFileError(no_fuel("[fuel_sweep]") + " a fuel state")
         if "fuel" not in fs:
             raise StudyFileError("[fuel_sweep] fuel: missing (list of fuel per tank)")
         vals = fs["fuel"] if isinstance(fs["fuel"], list) else [fs["fuel"]]
         if not vals:
             raise StudyFileError("[fuel_sweep] fuel: empty list")
-        spec.fuel_sweep_lb = sorted({_fuel("fuel_sweep", "fuel", v, capacity) for v in vals}, reverse=True)
+        spec.fuel_sweep_lb = sorted({fuel_value("fuel_sweep", "fuel", v, capacity) for v in vals}, reverse=True)
     return spec

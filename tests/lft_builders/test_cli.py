@@ -10,7 +10,8 @@ from pathlib import Path
 import pytest
 
 import mulft
-from lft_builders.cli import main, parse_uncertain
+from lft_builders.cli import main
+from lft_builders.cli_model import parse_uncertain
 
 ROOT = Path(__file__).resolve().parents[2]
 TS_TOML = ROOT / "tests" / "data" / "studies" / "typical_section.toml"
