@@ -22,8 +22,8 @@ import mulft
 PACKAGES = (mulft, lft_builders)
 
 NOT_YET = {
-    "lft_builders.aero.gust", "lft_builders.aero.nastran", "lft_builders.aero.op4", "lft_builders.aero.rfa",
-    "lft_builders.aero.table", "lft_builders.cases.heavy_store.aero", "lft_builders.cases.heavy_store.fuel",
+    "lft_builders.aero.nastran", "lft_builders.aero.op4",
+    "lft_builders.cases.heavy_store.aero", "lft_builders.cases.heavy_store.fuel",
     "lft_builders.cases.heavy_store.model", "lft_builders.cases.heavy_store.params",
     "lft_builders.flutter.aeroelastic", "lft_builders.flutter.pk", "lft_builders.flutter.result",
     "lft_builders.flutter.solvers", "lft_builders.gust.loads", "lft_builders.gust.matched",

@@ -136,7 +136,11 @@ class GustColumn:
     x_ref_m : float
         Streamwise station where the gust time history is given [m].
     names : list of str, optional
+        Mode names, one per column of ``Qg`` (``None``: unnamed).
     source : str
+        Where the column came from (e.g. ``"theodorsen strip"``, ``"panelaero DLM"``).
+    meta : dict
+        Free-form provenance (e.g. generation time, solver settings); copied, never interpreted.
     """
 
     k: np.ndarray

@@ -42,7 +42,25 @@ __all__ = ["RFA", "fit_roger", "karpel_lags"]
 
 
 def karpel_lags(n_lags: int, k_max: float) -> np.ndarray:
-    """Lag roots ``1.7 k_max (i / (n_lags + 1))^2``, i = 1..n_lags (Karpel / ZAERO spacing)."""
+    """Lag roots ``1.7 k_max (i / (n_lags + 1))^2``, i = 1..n_lags (Karpel / ZAERO spacing).
+
+    Parameters
+    ----------
+    n_lags : int
+        Number of lag roots (>= 0; 0 gives an empty array).
+    k_max : float
+        Largest reduced frequency of the fitted range (non-dimensional, ``omega b_ref / V``).
+
+    Returns
+    -------
+    ndarray (n_lags,)
+        Increasing positive lag roots, in the units of ``k``.
+
+    Examples
+    --------
+    >>> karpel_lags(1, 2.0)
+    array([0.85])
+    """
     if int(n_lags) < 0:
         raise ValueError(f"n_lags must be >= 0, got {n_lags}")
     i = np.arange(1, int(n_lags) + 1)
@@ -97,6 +115,8 @@ class RFA:
         ``||Q_fit - Q||_F / ||Q||_F`` over the whole table.
     max_error : float
         ``max |Q_fit - Q| / max |Q|`` over the table.
+    names : list of str or None
+        Mode names of the fitted table (``None``: unnamed).
     options : dict
         ``match_k0``, ``drop_a2``, ``optimized`` (lag roots optimised), ``k0_note``.
     """

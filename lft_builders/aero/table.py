@@ -43,6 +43,9 @@ class GAFTable:
         Mode names.
     source : str
         Where the table came from (e.g. ``"theodorsen strip"``, ``"panelaero DLM"``, ``"NASTRAN OP4"``).
+    meta : dict
+        Free-form provenance (e.g. ``time_total_s``, or steady ``A0``/``A1`` matrices that the gust
+        model reuses); copied with the table, not checked.
 
     Raises
     ------
