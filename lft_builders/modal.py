@@ -73,6 +73,10 @@ class ModalModel:
         conversion for rigid modes (omega_j = 0 gives no damping).
     names : list of str, optional
         Mode names (default ``mode 1``, ``mode 2``, ...).
+    mode_shapes : dict, optional
+        Physical mode shapes for plotting and load recovery, kept as given (e.g. a beam wing's
+        ``y_m``, ``plunge_m``, ``twist_rad``, ``slope_rad`` arrays of shape ``(n_stations, n)``,
+        plus a ``kind`` string); not used by the flutter solution.
 
     Raises
     ------

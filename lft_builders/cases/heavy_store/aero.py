@@ -157,7 +157,22 @@ def heavy_store_dof_gaf(params: HeavyStoreParameters | None = None, *, n_element
 
 
 def project_gaf(dof_table: GAFTable, model: HeavyStoreWing) -> GAFTable:
-    """Project a DOF-basis GAF table on a heavy-store model's modes: ``Phi_b^T Q_dof Phi_b``."""
+    """Project a DOF-basis GAF table on a heavy-store model's modes: ``Phi_b^T Q_dof Phi_b``.
+
+    Parameters
+    ----------
+    dof_table : GAFTable
+        ``(n_mach, n_k, n_b, n_b)`` table in the beam's finite-element DOFs (from
+        :func:`heavy_store_dof_gaf`); ``n_b`` must equal ``model.n_beam_dofs``.
+    model : HeavyStoreWing
+        Model whose mode vectors (beam rows ``Phi_b``, ``(n_b, n_modes)``) are used; the store
+        DOFs carry no aerodynamic force.
+
+    Returns
+    -------
+    GAFTable
+        ``(n_mach, n_k, n_modes, n_modes)`` with the model's mode names.
+    """
     if not isinstance(model, HeavyStoreWing):
         raise TypeError(f"model must be a HeavyStoreWing, got {type(model).__name__}")
     nb = model.n_beam_dofs

@@ -62,7 +62,20 @@ middle empty, aft 350 of its 650 lb (``FEP``)."""
 
 @dataclass(frozen=True)
 class TankCompartment:
-    """One fuel compartment: capacity [lb], centre along the tank axis [m, aft +], length [m]."""
+    """One fuel compartment of the external tank.
+
+    Attributes
+    ----------
+    name : str
+        Compartment name (``"forward"``, ``"middle"``, ``"aft"``).
+    capacity_lb : float
+        Fuel it holds when full [lb].
+    centre_x_m : float
+        Centre along the tank axis from the tank centre [m, aft positive].
+    length_m : float
+        Axial length [m]; its fuel, full or partial, is modelled as a uniform solid cylinder of this
+        length and the tank radius, centred at ``centre_x_m``.
+    """
 
     name: str
     capacity_lb: float
@@ -95,9 +108,19 @@ TANK_LENGTH_M = 4.6
 
 @dataclass(frozen=True)
 class RigidPart:
-    """A rigid mass element: mass [kg], CG along the tank axis [m], principal inertias about its CG.
+    """A rigid mass element of the store (tank shell, fuel slug, pylon hardware).
 
-    ``inertia_kgm2`` = (I_xx roll, I_yy pitch, I_zz yaw) [kg m^2] about the part's own CG, tank axes.
+    Attributes
+    ----------
+    name : str
+        Part name.
+    mass_kg : float
+        Mass [kg].
+    x_m : float
+        CG along the tank axis from the tank centre [m, aft positive].
+    inertia_kgm2 : tuple of 3 float
+        Principal inertias (I_xx roll, I_yy pitch, I_zz yaw) [kg m^2] about the part's own CG, in
+        tank axes.
     """
 
     name: str
@@ -136,6 +159,17 @@ def _shell(name, m, x, length, radius):
 
 def fuel_lb(fuel) -> float:
     """Fuel per tank [lb] from a number or a state name (``"FFF"``, ``"FEF"``, ``"FEE"``, ``"EEE"``).
+
+    Parameters
+    ----------
+    fuel : float or str
+        Fuel per tank [lb], within 0 (empty) to 2600 (full); or a state name of
+        :data:`FUEL_STATES` (case-insensitive), compartments forward/middle/aft full (F) or empty (E).
+
+    Returns
+    -------
+    float
+        Fuel per tank [lb].
 
     Raises
     ------
