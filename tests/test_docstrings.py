@@ -23,7 +23,6 @@ PACKAGES = (mulft, lft_builders)
 
 NOT_YET = {
     "lft_builders.aero.nastran", "lft_builders.aero.op4",
-    "lft_builders.cases.heavy_store.model", "lft_builders.cases.heavy_store.params",
     "lft_builders.flutter.aeroelastic", "lft_builders.flutter.pk", "lft_builders.flutter.result",
     "lft_builders.flutter.solvers", "lft_builders.gust.loads", "lft_builders.gust.matched",
     "lft_builders.gust.response", "lft_builders.gust.study", "lft_builders.robust.lfts",

@@ -400,6 +400,12 @@ def tune_stiffnesses(params: HeavyStoreParameters | None = None, *, fuel_lb_per_
         Fuel state at which the targets apply (default the nominal state).
     targets_hz : 4 floats
         Bending, torsion, tank yaw, tank pitch [Hz].
+    n_elements : int
+        Beam elements root to tip (the pylon station must be a node).
+    max_iter : int
+        Most Newton steps before giving up.
+    tol : float
+        Convergence limit on ``max |ln(f / f_target)|`` (a relative frequency error).
 
     Returns
     -------

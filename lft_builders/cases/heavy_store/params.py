@@ -68,6 +68,45 @@ class HeavyStoreParameters:
     Geometry: x aft, y spanwise from the clamped root, z up; store offsets are from the wing's elastic
     axis at the pylon station. Change any field with ``dataclasses.replace`` (then retune with
     :func:`tune_stiffnesses` if the frequencies should stay on target).
+
+    Attributes
+    ----------
+    semi_span_m, root_chord_m, tip_chord_m : float
+        Straight-tapered planform: semi-span and root and tip chords [m].
+    sweep_le_deg : float
+        Leading-edge sweep [deg].
+    elastic_axis_fraction, section_cg_fraction : float
+        Chordwise positions of the elastic axis and of the section CG, as fractions of the local
+        chord from the leading edge.
+    mass_per_area_kgpm2 : float
+        Wing structural mass per planform area [kg/m^2] (mass per length = this times the chord).
+    pitch_gyration_fraction : float
+        Section pitch radius of gyration about the elastic axis, as a fraction of the chord.
+    bending_taper_exponent, torsion_taper_exponent : float
+        ``n`` in ``EI, GJ ~ (c / c_root)^n`` along the span.
+    inboard_torsion_factor : float
+        Multiplier of GJ from the root to the pylon station (stiff pylon bay and wing box).
+    ei_root_nm2, gj_root_nm2 : float
+        Root bending and torsional stiffness [N m^2] (tuned to the first two target frequencies).
+    pylon_y_m : float
+        Spanwise pylon station [m] (inside the span; a beam node for 12 or 24 elements).
+    pivot_x_m, pivot_z_m : float
+        Pylon pivot from the elastic axis at the pylon station [m] (x aft, z up).
+    tank_centre_x_m, tank_axis_z_m : float
+        Tank geometric centre (x) and tank axis (z) from the elastic axis [m].
+    pylon_pitch_stiffness_nmprad, pylon_yaw_stiffness_nmprad : float
+        Pylon joint springs [N m/rad] (tuned to the tank pitch and yaw frequencies).
+    pylon_damping_g : float
+        Structural damping g of the two pylon joints, within [0, 0.2] (see :data:`PYLON_DAMPING_G`).
+    tip_mass_kg : float
+        Wing-tip launcher and missile mass [kg].
+    tip_x_offset_m : float
+        Its CG from the tip elastic axis [m, aft positive].
+    tip_pitch_inertia_kgm2, tip_roll_inertia_kgm2 : float
+        Its pitch and roll inertias about its CG [kg m^2].
+    washout_factor : float
+        Fraction, within [0, 1.5], of the swept beam's kinematic washout ``tan(L_ea) w'`` taken off
+        the twist seen by the aerodynamics (1 full, 0 none).
     """
 
     semi_span_m: float = 4.5
