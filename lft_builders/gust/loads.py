@@ -50,10 +50,12 @@ def turbulence_psd(omega_per_m, *, sigma_mps: float, scale_m: float = 762.0,
     scale_m : float
         Turbulence scale ``L`` [m] (762 m = 2500 ft in CS-25).
     kind : {"von_karman", "dryden"}
+        Spectrum form (see the module docstring).
 
     Returns
     -------
     ndarray
+        ``Phi(Omega)``, the shape of ``omega_per_m``.
     """
     Om = np.asarray(omega_per_m, float)
     L = float(scale_m)
@@ -68,7 +70,22 @@ def turbulence_psd(omega_per_m, *, sigma_mps: float, scale_m: float = 762.0,
 
 @dataclass
 class DiscreteGustTuning:
-    """Peaks of each output over 1-cos gradient lengths, with the tuned (worst) gradient."""
+    """Peaks of each output over 1-cos gradient lengths, with the tuned (worst) gradient.
+
+    Attributes
+    ----------
+    gradients_m : ndarray (n_H,)
+        Swept gradient lengths ``H`` [m].
+    peaks : ndarray (n_H, n_out)
+        Peak ``|y|`` of each output per gradient (in the output's units).
+    tuned_gradient_m, tuned_peak : ndarray (n_out,)
+        Per output, the worst gradient [m] (refined between the neighbours of the worst swept one)
+        and its peak.
+    output_names : list of str
+        Output names, one per column of ``peaks``.
+    amplitude_rule : str
+        ``"fixed amplitude"`` or ``"U (H/H_ref)^(1/6)"`` (CS-25.341(a) scaling).
+    """
 
     gradients_m: np.ndarray
     peaks: np.ndarray
@@ -113,12 +130,14 @@ def tuned_discrete_gust(gss: GustStateSpace, gradients_m, *, amplitude_mps: floa
     Parameters
     ----------
     gss : GustStateSpace
+        Stable gust state-space model (its airspeed sets the gust's travel time).
     gradients_m : array
         Gradient lengths ``H`` [m] (> 0).
     amplitude_mps : float
         Gust amplitude [m/s]; with ``reference_gradient_m`` it is ``U_ref F_g`` and the amplitude
         is scaled by ``(H / reference_gradient_m)^(1/6)`` (CS-25.341(a) with 107 m).
     reference_gradient_m : float, optional
+        ``H_ref`` of the amplitude scaling (107 m in CS-25); ``None``: fixed amplitude.
     dt_s : float, optional
         Time step (default a twentieth of the fastest mode's period).
     settle_s : float, optional
@@ -158,7 +177,28 @@ def tuned_discrete_gust(gss: GustStateSpace, gradients_m, *, amplitude_mps: floa
 
 @dataclass
 class ContinuousTurbulence:
-    """Output rms and characteristic frequency in continuous turbulence."""
+    """Output rms and characteristic frequency in continuous turbulence.
+
+    The power-spectral method of F. M. Hoblit, *Gust Loads on Aircraft: Concepts and Applications*
+    (AIAA, 1988), with Rice's zero-crossing rate for ``N0``.
+
+    Attributes
+    ----------
+    sigma_mps, scale_m : float
+        Gust rms [m/s] and turbulence scale ``L`` [m] used.
+    kind : str
+        ``"von_karman"`` or ``"dryden"``.
+    a_bar : ndarray (n_out,)
+        ``A_bar = sigma_y / sigma`` per output (output units per m/s).
+    rms : ndarray (n_out,)
+        Output rms ``sigma_y`` (output units).
+    n0_hz : ndarray (n_out,)
+        Characteristic frequency ``N0`` [Hz] per output.
+    omega_max_rad_s : float
+        Upper limit of the frequency integrals [rad/s].
+    output_names : list of str
+        Output names.
+    """
 
     sigma_mps: float
     scale_m: float
@@ -188,11 +228,15 @@ def continuous_turbulence(gss: GustStateSpace, *, sigma_mps: float, scale_m: flo
     Parameters
     ----------
     gss : GustStateSpace
+        Gust state-space model (its airspeed converts ``Omega`` to ``omega``).
     sigma_mps : float
         Gust rms [m/s].
     scale_m : float
+        Turbulence scale ``L`` [m] (762 m = 2500 ft in CS-25).
     kind : {"von_karman", "dryden"}
+        Spectrum form.
     omega_max_rad_s : float, optional
+        Upper integration limit [rad/s] (default 20 times the fastest pole's modulus).
     n : int
         Integration points.
 
