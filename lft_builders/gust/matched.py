@@ -31,7 +31,27 @@ __all__ = ["GustMatchedFilter", "gust_matched_filter", "WorstMatchedPeak", "wors
 
 @dataclass
 class GustMatchedFilter:
-    """Given gust, energy-equivalent matched gust, both responses and the predicted peak."""
+    """Given gust, energy-equivalent matched gust, both responses and the predicted peak.
+
+    Attributes
+    ----------
+    t_s : ndarray (n_t,)
+        Uniform time grid [s], from 0.
+    given_mps, matched_mps : ndarray (n_t,)
+        Given gust history and the matched gust of equal energy (zero after the matching time) [m/s].
+    y_given, y_matched : ndarray (n_t,)
+        Output response to each (in the output's units).
+    energy_m2ps : float
+        Gust energy ``E = int w_g^2 dt`` of the given history [m^2/s].
+    h2_norm : float
+        ``||h||_2`` of the gust-to-output impulse response.
+    peak_predicted : float
+        Largest output any gust of energy ``E`` can give, ``sqrt(E) ||h||_2``.
+    peak_simulated, peak_given : float
+        Peak ``|y|`` simulated for the matched and for the given gust.
+    output_name : str
+        Name of the output analysed.
+    """
 
     t_s: np.ndarray
     given_mps: np.ndarray
@@ -123,7 +143,25 @@ def gust_matched_filter(gss: GustStateSpace, output: int, t_s, gust_mps, *,
 
 @dataclass
 class WorstMatchedPeak:
-    """Largest matched-filter peak found over the parameter box (a search: a lower bound)."""
+    """Largest matched-filter peak found over the parameter box (a search: a lower bound).
+
+    Attributes
+    ----------
+    peak : float
+        Worst peak found, ``sqrt(E) max ||h_p||_2`` (output units).
+    h2_norm : float
+        The largest ``||h_p||_2`` found.
+    nominal_peak : float
+        ``sqrt(E) ||h||_2`` at the box centre.
+    worst_values : dict
+        Physical parameter values ``{name: value}`` where ``peak`` is reached.
+    n_evaluations : int
+        Number of H2-norm evaluations of the search.
+    energy_m2ps : float
+        Gust energy ``E`` [m^2/s].
+    method : str
+        How the value was found (a search, not a certified bound).
+    """
 
     peak: float
     h2_norm: float
@@ -148,7 +186,9 @@ def worst_matched_peak(build, parameters, output: int, energy_m2ps: float, *, st
     build : callable
         ``build({name: physical value}) -> GustStateSpace`` (strictly proper in ``output``).
     parameters : sequence of Parameter
+        Uncertain parameters (``name``, ``center``, ``radius``) spanning the box.
     output : int
+        Output index.
     energy_m2ps : float
         Gust energy ``int w_g^2 dt`` [m^2/s].
     start : dict, optional
