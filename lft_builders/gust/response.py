@@ -92,7 +92,19 @@ def trapezoid_profile(t_s, *, peak_mps: float, rise_s: float, hold_s: float,
 
 @dataclass
 class FrequencyResponse:
-    """``|H(w)|`` from the gust velocity to each output (per m/s of gust)."""
+    """``|H(w)|`` from the gust velocity to each output (per m/s of gust).
+
+    Attributes
+    ----------
+    omega_rad_s : ndarray (n_w,)
+        Circular frequencies [rad/s].
+    H : ndarray (n_w, n_out), complex
+        Frequency response, output units per m/s of gust velocity at the reference station.
+    output_names : list of str
+        Output names, one per column of ``H``.
+    source : str
+        ``"state space"`` (the rational approximation) or ``"tables"`` (the GAF tables).
+    """
 
     omega_rad_s: np.ndarray
     H: np.ndarray
@@ -127,7 +139,19 @@ class FrequencyResponse:
 
 @dataclass
 class TimeResponse:
-    """Response to a gust profile by FFT (tables) and by state-space simulation (RFA)."""
+    """Response to a gust profile by FFT (tables) and by state-space simulation (RFA).
+
+    Attributes
+    ----------
+    t_s : ndarray (n_t,)
+        Uniform time grid [s], from 0.
+    gust_mps : ndarray (n_t,)
+        Gust velocity at the reference station [m/s].
+    y_fft, y_ss : ndarray (n_t, n_out)
+        Output histories by FFT and by state-space simulation (in the outputs' units).
+    output_names : list of str
+        Output names, one per column.
+    """
 
     t_s: np.ndarray
     gust_mps: np.ndarray
@@ -171,11 +195,13 @@ def frequency_response(gss: GustStateSpace, omega, *, modal=None, table=None, gu
     Parameters
     ----------
     gss : GustStateSpace
+        The model (its ``meta['outputs']`` rows and density are used with tables).
     omega : array
-        [rad/s].
+        Circular frequencies [rad/s].
     modal, table, gust : optional
         ModalModel, GAFTable and GustColumn for the table-based response.
     mach : float, optional
+        Mach number at which a table with a Mach axis is interpolated.
 
     Returns
     -------
@@ -207,6 +233,7 @@ def time_response(gss: GustStateSpace, t_s, gust_mps, *, modal=None, table=None,
     modal, table, gust : optional
         For the FFT from the tables (default: the FFT uses the state space's ``H``).
     mach : float, optional
+        Mach number at which a table with a Mach axis is interpolated.
     pad : int
         Zero-padding factor of the FFT (the response must decay within the padded window).
 
