@@ -57,7 +57,25 @@ def _num(table, key, v, lo=None, hi=None, kind=float):
 
 
 def parse_gust_study(data: dict) -> dict:
-    """Validate a parsed study dict; returns the options with defaults filled in."""
+    """Validate a parsed study dict; returns the options with defaults filled in.
+
+    Parameters
+    ----------
+    data : dict
+        Parsed TOML study file: ``[study]`` (``case`` must be ``"launcher"``) and ``[gust]`` with
+        the keys shown in the module docstring.
+
+    Returns
+    -------
+    dict
+        Options: ``title``, ``output``, ``band_hz``, ``dt_s``, ``n_samples``, ``profiles``,
+        ``gradients_m``, ``discrete_amplitude_mps``, ``turbulence``, ``uncertain``.
+
+    Raises
+    ------
+    GustStudyError
+        Missing ``[gust]``, unknown key, or a value out of range (named in the message).
+    """
     st = data.get("study", {})
     if st.get("case", "launcher") != "launcher":
         raise GustStudyError(f"[study] case: gust studies run on the 'launcher' case, got {st['case']!r}")
@@ -104,8 +122,33 @@ def parse_gust_study(data: dict) -> dict:
 class GustStudyResult:
     """Everything the gust study computed (each part has its own ``to_dict``).
 
-    ``worst_gain_recheck`` is ``|H|`` of the physical launcher model rebuilt at the worst parameter
-    set and frequency (independent of the LFT); ``files`` what :meth:`write` wrote.
+    Attributes
+    ----------
+    title : str
+        Study title (``[study] title``).
+    launcher : Launcher
+        The launcher surrogate analysed (:mod:`lft_builders.cases.launcher`).
+    frequency : FrequencyResponse
+        Gust frequency response of every output, from the tables.
+    time : dict of str to TimeResponse
+        Response to each ``[gust.profiles]`` profile, by profile name.
+    discrete : DiscreteGustTuning
+        Tuned 1-cos gusts over ``gradients_m``.
+    turbulence : ContinuousTurbulence
+        rms and ``N0`` of the band-limited outputs in continuous turbulence.
+    matched : GustMatchedFilter
+        Matched-filter worst gust of the chosen output for the first profile's energy.
+    worst_gain : WorstCaseGain
+        Certified worst-case gain of that channel over the damping and dynamic-pressure box.
+    worst_matched : WorstMatchedPeak
+        Searched worst matched peak over the same box (a lower bound).
+    worst_gain_recheck : float
+        ``|H|`` of the physical launcher model rebuilt at the worst parameter set and frequency
+        (independent of the LFT; NaN when not computed).
+    timings_s : dict
+        Wall-clock time of each stage [s], by stage name.
+    files : dict
+        What :meth:`write` wrote: ``report`` (path of report.json) and ``png`` (list of paths).
     """
 
     title: str
