@@ -1,4 +1,5 @@
-"""State-space aeroelastic model (Eq. (7) of the heavy-store paper) from a modal model and a Roger RFA.
+"""State-space aeroelastic model (Eq. (7) of "Flutter Analysis for the F-16A/B in
+Heavy Store Configuration") from a modal model and a Roger RFA.
 
 Modal equations with the aerodynamic force ``q Q(pbar) eta``, ``pbar = s b / V`` and Roger's
 ``Q(pbar) = A0 + pbar A1 + pbar^2 A2 + sum_i pbar/(pbar + beta_i) A_(2+i)``::
@@ -47,7 +48,18 @@ __all__ = ["AeroelasticStateSpace", "aeroelastic_state_space", "equivalent_visco
 
 
 def equivalent_viscous_damping(modal: ModalModel) -> np.ndarray:
-    """Viscous equivalent of the structural damping g at the natural frequencies (see module doc)."""
+    """Viscous equivalent of the structural damping g at the natural frequencies (see module doc).
+
+    Parameters
+    ----------
+    modal : ModalModel
+        Modal model with mass ``M``, stiffness ``K`` and structural damping g per mode.
+
+    Returns
+    -------
+    ndarray (n_modes, n_modes)
+        ``C_g``, in the units of ``modal.C``; zeros when the model has no structural damping.
+    """
     Gs = modal.structural_damping_matrix()
     n = modal.n_modes
     if not np.any(Gs):
@@ -66,6 +78,29 @@ def flight_condition(*, rho_kgm3=None, speed_mps=None, mach=None, altitude_m=Non
 
     Mach and altitude use :mod:`lft_builders.atmosphere` (ISA). A Mach number given with a density
     and speed is only passed on (for Mach-dependent aerodynamics).
+
+    Parameters
+    ----------
+    rho_kgm3 : float, optional
+        Air density [kg/m^3]; default: ISA density at ``altitude_m``.
+    speed_mps : float, optional
+        True airspeed [m/s]; default: ``mach`` times the speed of sound at ``altitude_m``.
+    mach : float, optional
+        Mach number; computed from ``speed_mps`` when only an altitude is given.
+    altitude_m : float, optional
+        Geometric altitude [m] for the ISA density and speed of sound.
+    speed_of_sound_mps : float, optional
+        Speed of sound [m/s] overriding the ISA value at ``altitude_m``.
+
+    Returns
+    -------
+    tuple (float, float, float or None)
+        ``(rho_kgm3, speed_mps, mach)``.
+
+    Raises
+    ------
+    ValueError
+        Too few inputs, or a non-positive density or speed.
     """
     if altitude_m is not None:
         from lft_builders import atmosphere
@@ -105,6 +140,10 @@ class AeroelasticStateSpace:
     lag_poles : ndarray (L,)
         Lag-state poles ``-(V/b) beta_i`` [1/s].
     q_pa, rho_kgm3, speed_mps, mach, b_ref : float
+        Dynamic pressure [Pa], air density [kg/m^3], true airspeed [m/s], Mach number (None when
+        not given) and the RFA reference semichord [m].
+    state_names : list of str
+        Label of each state: ``eta[j]``, ``eta_dot[j]``, ``lag<i>[j]``.
     """
 
     A: np.ndarray
@@ -155,13 +194,15 @@ def aeroelastic_state_space(modal: ModalModel, rfa: RFA, *, rho_kgm3=None, speed
     Parameters
     ----------
     modal : ModalModel
+        Structural modal model (mass, damping, stiffness; structural damping g).
     rfa : RFA
-        Roger fit (a multi-Mach fit is interpolated at ``mach``).
+        Roger (1977) rational-function fit of the generalised aerodynamic forces (a multi-Mach fit is interpolated at ``mach``).
     rho_kgm3, speed_mps : float
         Air density [kg/m^3] and true airspeed [m/s]; or give ``mach`` and ``altitude_m`` (ISA).
     mach : float, optional
         Mach number (selects the RFA coefficients; with ``altitude_m`` also sets the speed).
     altitude_m : float, optional
+        Altitude [m] for the ISA density and speed of sound (with ``mach``).
     C_g : ndarray, optional
         Precomputed :func:`equivalent_viscous_damping` (for sweeps).
 
