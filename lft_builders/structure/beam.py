@@ -403,6 +403,22 @@ def goland_wing(n_elements: int = 20, *, point_masses: Sequence[PointMass] = (),
     chord, CG 43 % chord, 35.71 kg/m, pitch inertia 8.64 kg m^2/m about the EA, EI 9.77e6 N m^2,
     GJ 0.987581e6 N m^2. Keywords override any BeamWing field.
 
+    Goland, M., "The Flutter of a Uniform Cantilever Wing", Journal of Applied Mechanics 12 (1945).
+
+    Parameters
+    ----------
+    n_elements : int
+        Number of equal beam finite elements along the span (default 20).
+    point_masses : sequence of PointMass
+        Stores or tip masses added to the clean wing (default none).
+    **overrides
+        Any other :class:`BeamWing` field (e.g. ``ei_nm2``, ``damping_g``, ``planform``), replacing
+        the Goland value.
+
+    Returns
+    -------
+    BeamWing
+
     Examples
     --------
     >>> w = goland_wing()
