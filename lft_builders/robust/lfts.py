@@ -1,7 +1,7 @@
 """Flutter LFT builders: the aeroelastic state space as an LFT in flight and structural parameters.
 
-The aeroelastic model is Eq. (7) of the heavy-store paper with our reduced-frequency convention ``k = omega b / V``
-(``b`` = the table's ``b_ref``) and Roger's RFA ``Q(pbar) = A0 + pbar A1 + pbar^2 A2 +
+The aeroelastic model is Eq. (7) of "Flutter Analysis for the F-16A/B in Heavy Store Configuration" ("the
+paper") with the reduced-frequency convention ``k = omega b / V`` (``b`` = the table's ``b_ref``) and Roger's RFA ``Q(pbar) = A0 + pbar A1 + pbar^2 A2 +
 sum_j pbar/(pbar + beta_j) A_(2+j)``, ``pbar = s b / V``::
 
     Mbar eta'' = -Kbar eta - Cbar eta' + q sum_j A_(2+j) x_j,     x_j' = eta' - beta_j (V/b) x_j
@@ -62,9 +62,7 @@ __all__ = [
 ]
 
 
-# --------------------------------------------------------------------------------------------
-# the LFT object
-# --------------------------------------------------------------------------------------------
+# --- the LFT object -------------------------------------------------------------------------
 
 
 @dataclass
@@ -82,11 +80,20 @@ class FlutterLFT:
         Name of the flight-parameter block (``"q"`` [Pa], ``"mach"`` [-], ``"speed"`` [m/s]).
     parameters : dict
         name -> mulft.Parameter (physical ranges), flight parameter first.
+    plant : dict
+        Reduced descriptor plant (``"a"``, ``"b_w"``, ``"c_z"``, ``"d_zw"``, ``"names"``, ``"sizes"``, ...).
     structural : list of StructuralParameter
+        Structural parameters pulled out after the flight parameter.
+    model : ModalModel
+        Structural model used (hysteretic g replaced by its viscous equivalent).
+    betas, b_ref : ndarray (L,), float
+        Roger lag roots (reduced-frequency units) and the reference semichord [m].
+    condition : dict
+        Fixed flight data of the builder (e.g. ``speed_mps``, ``density_kgm3``, ``sound_speed_mps``, ``mach``).
     repetition_before, repetition_after : dict
         Block repetitions before and after the exact reduction.
-    fit : MachPolynomialFit or None
-    build_time_s : float
+    fit, build_time_s : MachPolynomialFit or None, float
+        Mach polynomial fit of :func:`mach_lft` (else None); wall time of the build [s].
     """
 
     system: object
@@ -223,9 +230,7 @@ class FlutterLFT:
                 "build_time_s": self.build_time_s}
 
 
-# --------------------------------------------------------------------------------------------
-# assembly
-# --------------------------------------------------------------------------------------------
+# --- assembly -------------------------------------------------------------------------------
 
 
 def _check_model(model):
@@ -346,6 +351,7 @@ def dynamic_pressure_lft(model: ModalModel, rfa, *, speed_mps: float, q_pa: floa
     mach : float, optional
         Mach number of the RFA to use (reported in flight conditions).
     structural : sequence of StructuralParameter
+        Structural parameters pulled out with ``q`` (default none).
     frozen_apparent_mass : bool
         Keep ``q_pa`` (the nominal) in the apparent-mass term ``M - A2 (b/V)^2 q`` (the paper's Eq. 30 with
         ``dq = 0``: affine LFT, as in the paper's numerical LFT). Default: exact (``dq`` enters the
@@ -385,7 +391,25 @@ def speed_lft(model: ModalModel, rfa, *, density_kgm3: float, speed_mps: float, 
     """LFT in the true airspeed ``V`` [m/s] at a fixed density, RFA at one Mach.
 
     ``q = rho V^2 / 2`` and ``b / V`` exact; the lag poles ``beta_j V / b`` move with ``V``.
-    ``sound_speed_mps`` (optional) lets flight conditions report ``Mach = V / a``.
+
+    Parameters
+    ----------
+    model, rfa : ModalModel, RFA or tuple (coefficients, betas, b_ref)
+        Structural model and Roger fit, as in :func:`dynamic_pressure_lft`.
+    density_kgm3 : float
+        Fixed air density [kg/m^3].
+    speed_mps, speed_range_mps : float, (float, float)
+        Nominal true airspeed [m/s] and its range (> 0; the LFT is centred on the range).
+    mach, sound_speed_mps : float, optional
+        Mach number of the RFA to use; speed of sound [m/s] (flight conditions report ``V / a``).
+    structural : sequence of StructuralParameter
+        Structural parameters pulled out with the speed (default none).
+    name, tol : str, float
+        Block name (default ``"speed"``); relative rank tolerance of the exact block reduction.
+
+    Returns
+    -------
+    FlutterLFT
     """
     t0 = time.perf_counter()
     model = _check_model(model)
@@ -419,6 +443,7 @@ def mach_lft(model: ModalModel, rfa, *, mach: float, mach_range, altitude_m: flo
     Parameters
     ----------
     model : ModalModel
+        Structural model (hysteretic ``damping_g`` is taken as its viscous equivalent per mode).
     rfa : lft_builders.aero.rfa.RFA or tuple (coefficients, betas, b_ref, mach)
         Multi-Mach Roger fit with common lag roots (ignored when ``fit`` is given).
     mach : float
@@ -426,13 +451,18 @@ def mach_lft(model: ModalModel, rfa, *, mach: float, mach_range, altitude_m: flo
     mach_range : (float, float)
         Mach range of the block (the LFT is centred on it), > 0.
     altitude_m : float, optional
-        ISA altitude (sets density and speed of sound); or give ``density_kgm3`` and
+        ISA altitude [m] (sets density and speed of sound); or give ``density_kgm3`` and
         ``sound_speed_mps``.
+    density_kgm3, sound_speed_mps : float, optional
+        Air density [kg/m^3] and speed of sound [m/s] when ``altitude_m`` is not given.
     order : int
         Polynomial order of the Mach fit (default 2).
     fit : MachPolynomialFit, optional
         A precomputed fit (then ``rfa`` and ``order`` are not used).
     structural : sequence of StructuralParameter
+        Structural parameters pulled out with the Mach number (default none).
+    name, tol : str, float
+        Block name (default ``"mach"``); relative rank tolerance of the exact block reduction.
 
     Returns
     -------
