@@ -196,7 +196,8 @@ def aeroelastic_state_space(modal: ModalModel, rfa: RFA, *, rho_kgm3=None, speed
     modal : ModalModel
         Structural modal model (mass, damping, stiffness; structural damping g).
     rfa : RFA
-        Roger (1977) rational-function fit of the generalised aerodynamic forces (a multi-Mach fit is interpolated at ``mach``).
+        Roger (1977) rational-function fit of the generalised aerodynamic forces (a multi-Mach fit
+        is interpolated at ``mach``).
     rho_kgm3, speed_mps : float
         Air density [kg/m^3] and true airspeed [m/s]; or give ``mach`` and ``altitude_m`` (ISA).
     mach : float, optional

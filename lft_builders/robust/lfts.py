@@ -1,8 +1,8 @@
 """Flutter LFT builders: the aeroelastic state space as an LFT in flight and structural parameters.
 
-The aeroelastic model is Eq. (7) of "Flutter Analysis for the F-16A/B in Heavy Store Configuration" ("the
-paper") with the reduced-frequency convention ``k = omega b / V`` (``b`` = the table's ``b_ref``) and Roger's RFA ``Q(pbar) = A0 + pbar A1 + pbar^2 A2 +
-sum_j pbar/(pbar + beta_j) A_(2+j)``, ``pbar = s b / V``::
+The aeroelastic model is Eq. (7) of "Flutter Analysis for the F-16A/B in Heavy Store Configuration"
+("the paper") with ``k = omega b / V`` (``b`` = the table's ``b_ref``) and the RFA of Roger (1977)
+``Q(pbar) = A0 + pbar A1 + pbar^2 A2 + sum_j pbar/(pbar + beta_j) A_(2+j)``, ``pbar = s b / V``::
 
     Mbar eta'' = -Kbar eta - Cbar eta' + q sum_j A_(2+j) x_j,     x_j' = eta' - beta_j (V/b) x_j
     Mbar = M - q (b/V)^2 A2,   Cbar = C - q (b/V) A1,   Kbar = K - q A0
@@ -89,7 +89,7 @@ class FlutterLFT:
     betas, b_ref : ndarray (L,), float
         Roger lag roots (reduced-frequency units) and the reference semichord [m].
     condition : dict
-        Fixed flight data of the builder (e.g. ``speed_mps``, ``density_kgm3``, ``sound_speed_mps``, ``mach``).
+        Fixed flight data of the builder (``speed_mps``, ``density_kgm3``, ``sound_speed_mps``, ``mach``).
     repetition_before, repetition_after : dict
         Block repetitions before and after the exact reduction.
     fit, build_time_s : MachPolynomialFit or None, float
