@@ -318,6 +318,30 @@ def robust_flutter_range(flt, *, start: float | None = None, certify: bool = Tru
     certified only with ``certify_highest=True``), but the corner evaluations (screened and
     exact) are computed once for both.
 
+    Parameters
+    ----------
+    flt : FlutterLFT
+        Flight block (e.g. Mach at a fixed altitude) plus at least one structural block.
+    start : float, optional
+        Flight-parameter value the search starts from (default: the lower end of its range); the
+        model must be stable there for every admissible parameter set.
+    certify : bool
+        Certify the lowest side's lower bound (skewed mu, Lind & Brenner (1999)); default True.
+    max_evals : int
+        Budget of parameter sets per side in the worst-case pattern search (default 40).
+    xtol, xtol_highest : float
+        Final pattern-search step (normalised units) for the lowest and the highest side
+        (``xtol_highest`` defaults to ``xtol``; ``> 0.5``: corners and centre only).
+    mu_options : dict, optional
+        Certificate options for both sides, as in :func:`robust_flutter_margin`.
+    screen : bool
+        Rank the corners by the p-method first and run exact crossings only where they can decide
+        the extreme (default True).
+    evaluator : FlutterEvaluator, optional
+        Cache of evaluations to reuse (same ``flt`` and ``start``); default: a new one.
+    certify_highest : bool
+        Also certify the highest side's upper bound (default False).
+
     Returns
     -------
     (RobustFlutterMargin, RobustFlutterMargin)
