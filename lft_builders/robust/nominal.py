@@ -213,6 +213,15 @@ def flutter_point_at(flt, value: float, structural=None, *, method: str = "direc
     ``verified``: the direct state matrix has an eigenvalue on the axis (relative real part below
     1e-6) whose real part changes sign from negative to positive across the point in the given
     ``direction`` (the onset of flutter or divergence).
+
+    Parameters
+    ----------
+    flt, value : FlutterLFT, float
+        The flutter LFT and the flight-parameter value (its unit: Pa, Mach number or m/s).
+    structural : dict, optional
+        Physical values of the structural parameters (default: their nominal values).
+    method, direction : str
+        Label stored in ``MarginPoint.method``; ``"up"`` (default) or ``"down"``, the onset side.
     """
     structural = dict(structural or {})
     vals = {flt.flight: float(value), **structural}
@@ -384,6 +393,15 @@ def p_method_scan(flt, lower: float, upper: float, *, structural=None, n: int = 
     direct model, Eq. 7 of the F-16A/B heavy-store paper, with the same RFA), the first change is
     bisected to ``xtol`` (relative). Independent of the LFT machinery. Returns None when stable on
     the whole interval.
+
+    Parameters
+    ----------
+    flt, lower, upper : FlutterLFT, float, float
+        Flutter LFT (its direct model is scanned); scan interval of the flight parameter, stable at ``lower``.
+    structural : dict, optional
+        Physical values of the structural parameters (default: their nominal values).
+    n, xtol : int, float
+        Number of scan points (default 200); relative bisection tolerance (default 1e-12).
     """
     structural = dict(structural or {})
     xs = np.linspace(float(lower), float(upper), int(n))
@@ -441,9 +459,18 @@ class BruteForceResult:
 
 def brute_force_margins(flt, *, points: int | str = "corners", start: float | None = None,
                         stop: float | None = None, n_scan: int = 120) -> BruteForceResult:
-    """p-method (direct model) on the corners (``points="corners"``) or a ``points^m`` grid of the
-    structural box; the scan runs from ``start`` (default range low end) to ``stop`` (default
-    1.5 x the range high end)."""
+    """p-method (:func:`p_method_scan`) on the corners or a grid of the m-dimensional structural box.
+
+    Parameters
+    ----------
+    flt, points : FlutterLFT, "corners" or int
+        Flutter LFT with structural blocks; its box's ``2^m`` corners (default) or ``points^m`` grid.
+    start, stop : float, optional
+        Scan interval of the flight parameter (default: range low end, 1.5 x range high end); a
+        grid point already unstable at ``start`` gets the flutter value ``start``.
+    n_scan : int
+        Scan points per grid point (default 120).
+    """
     t0 = time.perf_counter()
     names = [n for n in flt.parameters if n != flt.flight]
     p = flt.parameters[flt.flight]
