@@ -189,7 +189,7 @@ def _check_pair(modal, rfa):
 
 def aeroelastic_state_space(modal: ModalModel, rfa: RFA, *, rho_kgm3=None, speed_mps=None, mach=None,
                             altitude_m=None, C_g=None) -> AeroelasticStateSpace:
-    """State-space aeroelastic model at one flight condition (Eq. (7) of the heavy-store paper).
+    """State-space aeroelastic model at one flight condition (Eq. (7) of the F-16A/B heavy-store paper).
 
     Parameters
     ----------
