@@ -40,6 +40,8 @@ from mulft.bounds.lower_gain import gain_lower_bound
 from mulft.bounds.lower import exact_lower, power_iteration, real_coordinate_search
 from mulft.bounds.lower_local import local_lower_polish
 from mulft.bounds.lower_rank_one import rank_one_mu
+from mulft.bounds.prescale import prescale
+from mulft.bounds.unscale import check_warm, rescaled, warm_in
 from mulft.bounds.scalings import blas_threads as _blas_threads
 from mulft.bounds.upper import upper_bound_stages
 from mulft.serialize import json_array
@@ -80,7 +82,9 @@ class MuResult:
     converged : bool
         ``upper <= (1 + tol) * lower``.
     status : str
-        ``"ok"``, ``"max_time"``, or ``"solver_failed: ..."`` (the bounds are still certified).
+        ``"ok"`` (converged), ``"not converged"`` (gap target not met), ``"max_time"``, or
+        ``"solver_failed: <exception>: <message>"`` (the bounds are still certified;
+        ``info["lmi_failure"]`` records a barrier-solver failure that Clarabel recovered from).
     warm : dict
         Opaque warm-start state (scalings, power-iteration vectors) for the next call.
     stages : list
@@ -89,7 +93,9 @@ class MuResult:
         ``upper_stage`` / ``lower_stage`` (the stages that produced the bounds), ``lmi_stop``
         (why the LMI stopped: ``"converged"``, ``"small_gain"`` -- one Dinkelbach step gained less
         than ``tol``, ``"skipped"`` -- the bounds had met or no LMI was asked for, ...),
-        ``n_sdp``, ``n_newton``, ``n_eval_descent``.
+        ``n_sdp``, ``n_newton``, ``n_eval_descent``, ``prescale_log2`` and ``balanced`` (the exact
+        power-of-two normalisation and balancing applied before the stages,
+        :mod:`mulft.bounds.prescale`).
     tol : float
         The relative gap target the bounds were computed for.
     """
@@ -341,8 +347,15 @@ def mu(
     if threads is not None and not (isinstance(threads, (int, np.integer)) and threads >= 1):
         raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
     M = check_matrix(M, structure)
+    warm_start = check_warm(warm_start, structure)
+    if not (isinstance(restarts, (int, np.integer)) and not isinstance(restarts, bool) and restarts >= 0):
+        raise ValueError(f"restarts must be a non-negative integer, got {restarts!r}")
+    # exact power-of-two normalisation and balancing (mulft.bounds.prescale); results mapped back
+    pre = prescale(M, structure)
     with _blas_threads(threads):
-        return _mu(M, structure, tol, warm_start, upper, lower, lmi, max_time, rng, restarts, solver)
+        res = _mu(pre.matrix(M), structure, tol, warm_in(warm_start, pre), upper, lower, lmi,
+                  max_time, rng, int(restarts), solver)
+    return rescaled(res, pre, M, structure)
 
 
 def _mu(M, structure, tol, warm_start, upper, lower, lmi, max_time, rng, restarts, solver):
@@ -397,10 +410,7 @@ def _mu(M, structure, tol, warm_start, upper, lower, lmi, max_time, rng, restart
         up = lo
     gap = up / lo - 1 if lo > 0 else np.inf
     D_r, D_c, G = ub["D_r"], ub["D_c"], ub["G"]
-    v_up = (
-        verify_upper(M, structure, (D_r, D_c), G, up) if D_r is not None else ub["method"].startswith("exact")
-    )
-    v_lo = verify_lower(M, structure, delta) if delta is not None else False
+    v_up = v_lo = False  # verified on the caller's matrix by mulft.bounds.unscale.rescaled
     timings["total"] = time.perf_counter() - t_start
     warm_out = {"D_r": D_r, "D_c": D_c, "G": G, "b": state.get("b"), "w": state.get("w")}
     return MuResult(
@@ -422,7 +432,8 @@ def _mu(M, structure, tol, warm_start, upper, lower, lmi, max_time, rng, restart
         tol=tol,
         info={"upper_stage": ub["method"], "lower_stage": lmeth,
               "lmi_stop": ub.get("lmi_stop", "skipped"), "n_sdp": int(ub.get("n_sdp", 0)),
-              "n_newton": int(ub.get("n_newton", 0)), "n_eval_descent": int(ub.get("n_eval_descent", 0))},
+              "n_newton": int(ub.get("n_newton", 0)), "n_eval_descent": int(ub.get("n_eval_descent", 0)),
+              **({"lmi_failure": ub["lmi_failure"]} if "lmi_failure" in ub else {})},
     )
 
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from mulft.blocks import BlockStructure
+from mulft.bounds.prescale import exact_scale, max_exponent
 from mulft.bounds.scalings import scaling_basis
 
 __all__ = ["verify_upper", "verify_lower", "certified_upper", "check_matrix", "UPPER_INFLATION"]
@@ -206,8 +207,15 @@ def verify_upper(M, structure: BlockStructure, D, G, beta) -> bool:
         return False
     if not _chol_ok(D_r):
         return False
+    if beta == 0:
+        return not np.any(M)
+    # the same inequality times 2^(-2e-f) (exact): normalised M and D keep every product in range
+    e, f = max_exponent(M), max(max_exponent(D_r), max_exponent(D_c))
+    M, beta = exact_scale(M, -e), float(np.ldexp(beta, -e))
+    D_r, D_c = exact_scale(D_r, -f), exact_scale(D_c, -f)
+    G = None if G is None else exact_scale(G, -e - f)
     A = _pencil(M, D_c, G)
-    return _chol_ok(beta**2 * D_r - A) if beta > 0 else not np.any(M)
+    return _chol_ok(beta**2 * D_r - A)
 
 
 def verify_lower(M, structure: BlockStructure, delta, lower=None) -> bool:
@@ -244,9 +252,14 @@ def verify_lower(M, structure: BlockStructure, delta, lower=None) -> bool:
     nrm = float(np.max(structure.block_norms(delta)))
     if nrm == 0:
         return False
+    e = max_exponent(M)  # M delta = (2^-e M)(2^e delta) exactly; ||M|| from the normalised M
     X = np.eye(M.shape[0]) - M @ delta
-    smin = np.linalg.svd(X, compute_uv=False)[-1]
-    if smin > LOWER_RTOL * (1 + np.linalg.norm(M, 2) * nrm):
+    try:
+        smin = np.linalg.svd(X, compute_uv=False)[-1]
+        m_norm = np.linalg.norm(exact_scale(M, -e), 2)
+    except np.linalg.LinAlgError:
+        return False
+    if not np.isfinite(smin) or smin > LOWER_RTOL * (1 + float(np.ldexp(m_norm * nrm, e))):
         return False
     if lower is not None and abs(1.0 / nrm - float(lower)) > 1e-9 * float(lower):
         return False

@@ -24,6 +24,7 @@ certify on the *original* M in float64 and only that number is kept. Stages:
 from __future__ import annotations
 
 import time
+import warnings
 
 import numpy as np
 
@@ -238,8 +239,8 @@ def upper_bound_stages(
                 x0, y0 = des["x"], des["y"]  # the LMI starts from the descent only if it helped
                 warm_started = True
             extra["n_eval_descent"] = des["n_eval"]
-        except (np.linalg.LinAlgError, ValueError, FloatingPointError) as exc:  # never surface
-            status = f"descent_failed: {type(exc).__name__}"
+        except Exception as exc:  # noqa: BLE001 - a flagged result, never a traceback
+            status = "descent_failed: " + solver_failure(exc)
         timings["upper_descent"] = time.perf_counter() - t2
     if not lmi or best.beta <= (1 + tol) * lower:
         return _pack(best, status, timings, extra=extra)
@@ -249,16 +250,19 @@ def upper_bound_stages(
             res = dinkelbach_ipm(Ms, structure, x0, y0, deadline=deadline,
                                  gap_tol0=1e-6 if warm_started else 1e-4,
                                  stop_rtol=_lmi_stop_rtol(tol, large and warm_started))
-        except (np.linalg.LinAlgError, ValueError, FloatingPointError) as exc:  # never surface
+        except Exception as exc:  # noqa: BLE001 - a flagged result, never a traceback
             res = {"x": x0, "y": y0, "lam": np.inf, "n_sdp": 0, "n_newton": 0, "stop": "exception",
-                   "status": f"solver_failed: {type(exc).__name__}"}
+                   "status": "solver_failed: " + solver_failure(exc)}
         if res["status"].startswith("solver_failed"):
+            extra["lmi_failure"] = "ipm " + res["status"]
             # fall back to Clarabel from the best point reached
-            res2 = dinkelbach(Ms, structure, res["x"], res["y"], deadline=deadline)
+            res2 = _clarabel(Ms, structure, res["x"], res["y"], deadline)
             if res2["lam"] <= res["lam"]:
                 res = res2
+            elif res2["status"] != "ok":
+                res["status"] += "; clarabel fallback " + res2["status"]
     else:
-        res = dinkelbach(Ms, structure, x0, y0, deadline=deadline)
+        res = _clarabel(Ms, structure, x0, y0, deadline)
     best.offer(*back(res["x"], res["y"]), "lmi")
     timings["upper_lmi"] = time.perf_counter() - t2
     if res["status"] != "ok" and res["status"] != "max_iter":
@@ -267,6 +271,37 @@ def upper_bound_stages(
     extra["lmi_stop"] = res.get("stop", res["status"])
     extra["n_newton"] = res.get("n_newton", 0)
     return _pack(best, status, timings, extra=extra)
+
+
+#: exceptions a numerical solver may raise on hard data (anything else is also flagged, with a warning)
+_NUMERICAL = (np.linalg.LinAlgError, ValueError, FloatingPointError, ArithmeticError, RuntimeError)
+
+
+def solver_failure(exc: BaseException) -> str:
+    """``"<ExceptionClass>: <message>"`` for a result's status; warns unless ``exc`` is numerical.
+
+    A solver failure becomes a flagged result (the bounds of the other stages stay certified), but
+    an exception that looks like a programming error (``TypeError``, ``AttributeError``, ...) is
+    also reported as a ``RuntimeWarning`` so that it is not silent.
+
+    Parameters
+    ----------
+    exc : BaseException
+        The caught exception.
+    """
+    text = f"{type(exc).__name__}: {exc}"
+    if not isinstance(exc, _NUMERICAL):
+        warnings.warn(f"mu upper-bound solver raised {text}; result flagged", RuntimeWarning,
+                      stacklevel=3)
+    return text
+
+
+def _clarabel(Ms, structure, x0, y0, deadline):
+    try:
+        return dinkelbach(Ms, structure, x0, y0, deadline=deadline)
+    except Exception as exc:  # noqa: BLE001 - a flagged result, never a traceback
+        return {"x": x0, "y": y0, "lam": np.inf, "n_sdp": 0, "n_newton": 0, "stop": "exception",
+                "status": "solver_failed: " + solver_failure(exc)}
 
 
 def _pack(best, status, timings, extra=None):
