@@ -27,13 +27,24 @@ __all__ = ["ModalModel"]
 
 def _square_matrix(name: str, A, n: int | None = None) -> np.ndarray:
     try:
+        A = np.array(A)
+        if np.iscomplexobj(A):
+            imag = float(np.max(np.abs(A.imag))) if A.size else 0.0
+            if imag > 0:
+                raise TypeError(f"{name} must be real, got complex entries (max |imag| = {imag:.3g}); "
+                                "hysteretic damping goes into damping_g")
+            A = A.real
         A = np.array(A, dtype=float)
     except (TypeError, ValueError) as exc:
+        if isinstance(exc, TypeError) and str(exc).startswith(name):
+            raise
         raise TypeError(f"{name} must be a real numeric matrix: {exc}") from None
     if A.ndim == 0:
         A = A.reshape(1, 1)
     if A.ndim != 2 or A.shape[0] != A.shape[1]:
         raise ValueError(f"{name} must be a square matrix, got shape {A.shape}")
+    if A.shape[0] == 0:
+        raise ValueError(f"{name} must have at least one mode, got shape {A.shape}")
     if n is not None and A.shape[0] != n:
         raise ValueError(f"{name} must be {n}x{n} to match the mass matrix, got {A.shape}")
     if not np.all(np.isfinite(A)):
@@ -80,9 +91,11 @@ class ModalModel:
 
     Raises
     ------
+    TypeError
+        A non-numeric or complex matrix (the message names it).
     ValueError
-        Non-square, non-symmetric, NaN/inf, M not positive definite, K not positive semi-definite,
-        wrong number of names.
+        Empty (0 x 0), non-square, non-symmetric, NaN/inf, M not positive definite, K or C not
+        positive semi-definite, negative damping_g / damping_zeta, wrong number of names.
     """
 
     M: np.ndarray
@@ -98,6 +111,11 @@ class ModalModel:
         n = self.M.shape[0]
         self.K = _square_matrix("stiffness matrix K", self.K, n)
         self.C = np.zeros((n, n)) if self.C is None else _square_matrix("damping matrix C", self.C, n)
+        if np.any(self.C):
+            ev_c = np.linalg.eigvalsh(self.C)
+            if ev_c[0] < -1e-9 * max(abs(ev_c[-1]), abs(ev_c[0])):
+                raise ValueError(f"damping matrix C must be positive semi-definite (no negative damping), "
+                                 f"smallest eigenvalue {ev_c[0]:.3g}")
         ev_m = np.linalg.eigvalsh(self.M)
         if ev_m[0] <= 1e-12 * max(ev_m[-1], 1e-300):
             raise ValueError(f"mass matrix M must be positive definite (smallest eigenvalue {ev_m[0]:.3g})")

@@ -303,11 +303,14 @@ class BlockStructure:
     @classmethod
     def from_blk(cls, blk, names: Iterable[str] | None = None) -> BlockStructure:
         """Build from a MATLAB ``blk`` array (N x 2). Names default to ``d1, d2, ...``."""
-        blk = np.asarray(blk)
+        try:
+            blk = np.asarray(blk, dtype=float)
+        except (TypeError, ValueError):
+            raise TypeError(f"blk must be an N x 2 array of integers, got {blk!r}") from None
         if blk.ndim != 2 or blk.shape[1] != 2 or blk.shape[0] == 0:
             raise ValueError(f"blk must be an N x 2 integer array with N >= 1, got shape {blk.shape}")
         if not np.all(np.isfinite(blk)) or not np.all(blk == np.round(blk)):
-            raise ValueError("blk entries must be integers")
+            raise ValueError(f"blk entries must be integers, got {blk.tolist()}")
         blk = blk.astype(int)
         names = [f"d{i + 1}" for i in range(len(blk))] if names is None else list(names)
         if len(names) != len(blk):

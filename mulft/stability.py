@@ -60,6 +60,24 @@ from mulft.worst_case import worst_case_margin
 __all__ = ["StabilityMargin", "robust_stability", "worst_case_margin", "verify_destabilizing"]
 
 
+def _check_grid(omega):
+    """``None`` (the default grid) or a non-empty 1-D array of finite frequencies >= 0 rad/s."""
+    if omega is None:
+        return None
+    try:
+        w = np.asarray(omega, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"robust_stability: omega must be an array of frequencies (rad/s), "
+                        f"got {type(omega).__name__}") from None
+    if w.ndim != 1 or w.size == 0:
+        raise ValueError(f"robust_stability: omega must be None (default grid) or a non-empty 1-D array "
+                         f"of frequencies (rad/s), got shape {w.shape}")
+    bad = w[~(np.isfinite(w) & (w >= 0))]
+    if bad.size:
+        raise ValueError(f"robust_stability: omega must hold finite frequencies >= 0 (rad/s), got {float(bad[0])}")
+    return w
+
+
 def robust_stability(sys, *, omega=None, tol=1e-3, scaled=None, certify=True, executor=None,
                      progress=False, max_solves=60, etol=2e-3, solver=None, rng=0,
                      ray_options=None, n_grid=40, **mu_options) -> StabilityMargin:
@@ -111,6 +129,7 @@ def robust_stability(sys, *, omega=None, tol=1e-3, scaled=None, certify=True, ex
     -------
     StabilityMargin
     """
+    omega = _check_grid(omega)
     if scaled is not None:
         return worst_case_margin(sys, scaled, omega=omega, tol=tol, solver=solver, rng=rng,
                                  **mu_options)

@@ -22,8 +22,8 @@ import mulft
 PACKAGES = (mulft, lft_builders)
 
 NOT_YET = {
-    "lft_builders.aero.nastran", "lft_builders.aero.op4", "lft_builders.flutter.pk", "lft_builders.flutter.result",
-    "lft_builders.flutter.solvers", "lft_builders.study.runner", "lft_builders.study.spec",
+    "lft_builders.flutter.result", "lft_builders.flutter.solvers", "lft_builders.study.runner",
+    "lft_builders.study.spec",
 }
 
 

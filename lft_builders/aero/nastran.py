@@ -147,6 +147,20 @@ def read_nastran_gaf(op4_path, *, mkaero=None, k=None, mach=None, refc_m=None, b
 def read_nastran_modal(op4_path, *, names=None, damping_g=None):
     """ModalModel from ``MHH``, ``KHH`` (and ``BHH`` when present) in an OP4 file.
 
+    Parameters
+    ----------
+    op4_path : str or path-like
+        The OP4 file (ASCII or binary).
+    names : list of str, optional
+        Mode names (default ``mode 1``, ``mode 2``, ...).
+    damping_g : float or array, optional
+        Structural damping g per mode (see :class:`lft_builders.modal.ModalModel`).
+
+    Returns
+    -------
+    ModalModel
+        Real parts of the matrices (NASTRAN writes them real; ``BHH`` is the viscous damping).
+
     Raises
     ------
     KeyError
@@ -166,68 +180,56 @@ def read_nastran_modal(op4_path, *, names=None, damping_g=None):
 # bulk data deck (MKAERO1, AERO) and F06 tables
 # --------------------------------------------------------------------------------------------------
 
-def _deck_cards(path, seen=None):
-    """Cards of a bulk-data deck as lists of field strings (free or small field, continuations)."""
-    path = os.fspath(path)
-    seen = set() if seen is None else seen
-    if path in seen:
-        return []
-    seen.add(path)
-    if not os.path.isfile(path):
-        raise FileNotFoundError(f"deck file not found: {path}")
-    cards: list[list[str]] = []
-    with open(path, errors="replace") as f:
-        lines = f.read().splitlines()
-    for line in lines:
-        line = line.split("$", 1)[0].rstrip()
-        if not line.strip():
-            continue
-        if line.upper().startswith("INCLUDE"):
-            inc = line.split(None, 1)[1].strip().strip("'\"")
-            cards.extend(_deck_cards(os.path.join(os.path.dirname(path), inc), seen))
-            continue
-        fields = [s.strip() for s in line.split(",")] if "," in line else \
-            [line[i:i + 8].strip() for i in range(0, max(len(line), 8), 8)]
-        if fields[0].startswith(("+", "*")) or (fields[0] == "" and cards):
-            body = fields[1:]
-            if len(cards[-1]) > 1 and cards[-1][-1].startswith("+"):
-                cards[-1].pop()
-            cards[-1].extend(body)
-        else:
-            cards.append(fields)
-    return cards
-
-
-def _nastran_float(s: str) -> float:
-    s = s.strip().upper().replace("D", "E")
-    m = re.fullmatch(r"([+-]?\d*\.?\d*)([+-]\d+)", s)  # NASTRAN's 1.5-3 exponent shorthand
-    return float(m.group(1) + "E" + m.group(2)) if m else float(s)
-
-
 def read_bulk_aero(bdf_path) -> dict:
-    """MKAERO1 and AERO data from a NASTRAN bulk-data deck (INCLUDE files followed).
+    """MKAERO1 / MKAERO2 and AERO data from a NASTRAN bulk-data deck (INCLUDE files followed).
+
+    A thin view of :func:`lft_builders.aero.bulk_data.read_deck` (which follows INCLUDEs by their
+    real paths and reports a cycle with the chain of files).
+
+    Parameters
+    ----------
+    bdf_path : str or path-like
+        The top-level deck (``.bdf`` / ``.dat``).
 
     Returns
     -------
     dict
         ``{"mkaero1": [(machs, ks), ...] (deck order), "refc": REFC [deck length units],
-        "rhoref": RHOREF}`` (``refc``/``rhoref`` only when an AERO card is present).
+        "rhoref": RHOREF}``: one ``(machs, ks)`` per MKAERO1 card (an MKAERO2 card gives one
+        ``([mach], [k])`` per pair, in its order); ``refc`` (AERO, else AEROS) and ``rhoref``
+        (AERO) only when the deck has them.
+
+    Raises
+    ------
+    DeckError
+        Missing file, INCLUDE cycle, unreadable card, no MKAERO card (file and line named).
     """
+    from lft_builders.aero.bulk_data import read_deck
+
+    deck = read_deck(bdf_path)
     out: dict = {"mkaero1": []}
-    for c in _deck_cards(bdf_path):
-        key = c[0].upper()
-        if key == "MKAERO1":
-            machs = [_nastran_float(s) for s in c[1:9] if s and not s.startswith("+")]
-            ks = [_nastran_float(s) for s in c[9:17] if s and not s.startswith("+")]
+    for card in deck.mkaero:
+        machs = list(dict.fromkeys(m for m, _ in card))
+        n_k = len(card) // len(machs)
+        ks = [k for _, k in card[:n_k]]
+        if [(m, k) for m in machs for k in ks] == list(card):
             out["mkaero1"].append((machs, ks))
-        elif key == "AERO":
-            out["refc"] = _nastran_float(c[3])
-            out["rhoref"] = _nastran_float(c[4])
+        else:  # MKAERO2 pairs (no Mach x k grid)
+            out["mkaero1"].extend(([m], [k]) for m, k in card)
+    if deck.refc is not None:
+        out["refc"] = deck.refc
+    if deck.rhoref is not None:
+        out["rhoref"] = deck.rhoref
     return out
 
 
 def read_f06_eigenvalues(f06_path) -> dict:
     """The last REAL EIGENVALUES table of an F06 file.
+
+    Parameters
+    ----------
+    f06_path : str or path-like
+        The NASTRAN ``.f06`` output file.
 
     Returns
     -------
@@ -257,6 +259,16 @@ def read_f06_flutter_summary(f06_path) -> list[dict]:
 
     Each dict: ``point``, ``mach``, ``density_ratio``, ``method`` and arrays ``kfreq``, ``velocity``,
     ``damping`` (g), ``frequency`` [Hz], ``eig_real``, ``eig_imag`` (in the F06's units).
+
+    Parameters
+    ----------
+    f06_path : str or path-like
+        The NASTRAN ``.f06`` output file of a SOL 145 run.
+
+    Returns
+    -------
+    list of dict
+        One dict per FLUTTER SUMMARY table (empty when the file has none).
     """
     with open(f06_path, errors="replace") as f:
         lines = f.read().splitlines()

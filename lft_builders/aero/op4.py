@@ -390,6 +390,7 @@ def write_op4(path, matrices: dict, *, binary: bool = False, storage: str = "den
     Parameters
     ----------
     path : str or path-like
+        The file to write (overwritten).
     matrices : dict
         ``name -> array`` or ``name -> list of arrays`` (written consecutively under the same name,
         as NASTRAN writes one ``QHH`` per Mach/k pair). Names up to 8 characters.
@@ -399,9 +400,14 @@ def write_op4(path, matrices: dict, *, binary: bool = False, storage: str = "den
         Column storage: dense columns (first to last non-zero), or sparse strings with packed
         (``IS = IROW + 65536 (L + 1)``) or two-word ("bigmat", negative NROW) string headers.
     precision : {"double", "single"}
+        Real/complex double (types 2/4) or single (types 1/3) precision.
     form : int, optional
         NASTRAN form written in the header (default 1 for square, 2 for rectangular).
+    endian : {"<", ">"}
+        Byte order of a binary file (little- or big-endian); ignored for ASCII.
     """
+    if endian not in ("<", ">"):
+        raise ValueError(f"endian must be '<' (little) or '>' (big), got {endian!r}")
     if storage not in ("dense", "sparse", "bigmat"):
         raise ValueError(f"storage must be 'dense', 'sparse' or 'bigmat', got {storage!r}")
     if precision not in ("double", "single"):

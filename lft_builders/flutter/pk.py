@@ -128,12 +128,15 @@ def pk_method(modal: ModalModel, table: GAFTable, speeds_mps=None, *, rho_kgm3=N
     Parameters
     ----------
     modal : ModalModel
+        The structural model (modal mass, damping and stiffness matrices).
     table : GAFTable
         Q(ik) per unit dynamic pressure; linear interpolation in k (end values held outside the
-        tabulated range, counted in ``notes['k_clipped']``).
+        tabulated range, counted in ``notes['k_clipped']``; a flutter point whose k lies outside
+        is flagged ``k_outside_table`` and listed in :meth:`FlutterResult.warnings`).
     speeds_mps : array, optional
         True airspeeds [m/s] (strictly increasing) at density ``rho_kgm3`` (or ISA at ``altitude_m``).
     rho_kgm3 : float, optional
+        Air density [kg/m^3] of a speed sweep.
     mach : float, optional
         Mach number of the aerodynamics (selects/interpolates the table's Mach axis).
     q_pa, speed_mps : optional
@@ -144,7 +147,11 @@ def pk_method(modal: ModalModel, table: GAFTable, speeds_mps=None, *, rho_kgm3=N
         For ISA density / Mach reporting.
     formulation : {"nastran", "complex"}
         See the module docstring.
-    tol, max_iter : convergence of the frequency iteration (relative) and its cap.
+    tol : float
+        Relative convergence tolerance of the frequency iteration (finite, ``>= 0``).
+    max_iter : int
+        Cap on the frequency iterations per root (``>= 1``); a root that has not converged is
+        kept with ``converged = False``.
     refine : bool
         Refine flutter/divergence crossings by Brent root finding on the sweep variable.
     path : callable, optional
@@ -163,6 +170,11 @@ def pk_method(modal: ModalModel, table: GAFTable, speeds_mps=None, *, rho_kgm3=N
     """
     if formulation not in ("nastran", "complex"):
         raise ValueError(f"formulation must be 'nastran' or 'complex', got {formulation!r}")
+    if isinstance(tol, bool) or not isinstance(tol, (int, float, np.integer, np.floating)) \
+            or not np.isfinite(tol) or tol < 0:
+        raise ValueError(f"pk_method: tol must be a finite number >= 0, got {tol!r}")
+    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
+        raise ValueError(f"pk_method: max_iter must be an integer >= 1, got {max_iter!r}")
     om, Phi, names, omega_tol = modal_structure(modal)
     tab = TableAtMach(table)
     if table.n_modes != modal.n_modes:
@@ -227,11 +239,21 @@ def k_method(modal: ModalModel, table: GAFTable, k_values=None, *, rho_kgm3: flo
 
     Parameters
     ----------
+    modal : ModalModel
+        The structural model (modal mass, damping and stiffness matrices).
+    table : GAFTable
+        Q(ik) per unit dynamic pressure (end values held outside the tabulated k range).
     k_values : array, optional
         Reduced frequencies (> 0). Default: 300 log-spaced values over the table's positive k range.
     rho_kgm3 : float
+        Air density [kg/m^3].
     mach : float, optional
         Mach number of the aerodynamics.
+    speed_of_sound_mps : float, optional
+        Speed of sound [m/s]: the Mach number reported at the refined flutter points is
+        ``V / speed_of_sound_mps`` (otherwise ``mach``).
+    refine : bool
+        Refine the g = 0 crossings by root finding in k.
 
     Returns
     -------
