@@ -30,12 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = [
-    "OP4Matrix",
-    "OP4Error",
-    "read_op4",
-    "write_op4",
-]
+__all__ = ["OP4Matrix", "OP4Error", "read_op4", "write_op4"]
 
 _TYPES = {1: (False, np.float32), 2: (False, np.float64), 3: (True, np.float32), 4: (True, np.float64)}
 

@@ -106,6 +106,10 @@ class Prescaling:
     def matrix(self, M):
         """The prescaled ``M_b`` of ``M`` (``nz x nw``)."""
         if not self.balanced:
+            if self.e == 0:
+                return M
+            if abs(self.e) < 1000:  # 2^e is a normal number: the product is exact and cheap
+                return M * np.ldexp(1.0, self.e)
             return exact_scale(M, self.e)
         return exact_scale(M, self.e + self.k_c[:, None] - self.k_r[None, :])
 
@@ -207,11 +211,9 @@ def prescale(M, structure: BlockStructure) -> Prescaling:
     if amax == 0:
         return Prescaling(0, zeros_r, zeros_c, False)
     e = -int(np.frexp(amax)[1])
-    A = np.ldexp(A, e)
-    nonzero = A[A > 0]
-    if len(structure) < 2 or np.log2(1.0 / nonzero.min()) <= _BALANCE_TRIGGER_LOG2:
+    if len(structure) < 2 or np.log2(amax) - np.log2(A[A > 0].min()) <= _BALANCE_TRIGGER_LOG2:
         return Prescaling(e, zeros_r, zeros_c, False)
-    k = _balance_exponents(A, structure)
+    k = _balance_exponents(np.ldexp(A, e), structure)
     if not np.any(k):
         return Prescaling(e, zeros_r, zeros_c, False)
     k_r = np.repeat(k, np.diff(structure.row_offsets))
