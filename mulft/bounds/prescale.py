@@ -4,11 +4,11 @@ mu is homogeneous, ``mu(c M) = |c| mu(M)``, and invariant under scalings that co
 admissible Delta: ``mu(T_c M T_r^-1) = mu(M)`` for ``T_r = diag(t_i I)`` (Delta's rows) and
 ``T_c = diag(t_i I)`` (Delta's columns), one positive ``t_i`` per block. :func:`prescale` picks
 
-* ``c = 2^e`` with ``max |c M_ij|`` in ``[0.5, 1)`` (normalisation: squares of the entries stay in
-  the float64 range, ``1e-150 * M`` and ``1e150 * M`` behave like ``M``);
 * ``t_i = 2^k_i`` from a block Osborne balancing in the log domain (only when the entries of M
   span more than ``2^20`` in magnitude), so that ``[[1, 1e8], [1e-8, 1]]`` reaches the stages as
-  ``[[1, ~1], [~1, 1]]``.
+  ``[[1, ~1], [~1, 1]]``;
+* ``c = 2^e`` with the largest entry of ``M_b = c T_c M T_r^-1`` in ``[0.5, 1)`` (normalisation:
+  squares of the entries stay in the float64 range, ``1e-150 M`` and ``1e150 M`` behave like ``M``).
 
 Powers of two make every map exact in floating point (barring underflow to subnormals): with
 ``M_b = c T_c M T_r^-1`` a certificate for ``M_b`` maps back to ``M`` as::
@@ -85,7 +85,7 @@ class Prescaling:
     Attributes
     ----------
     e : int
-        Normalisation exponent (``c = 2^e``).
+        Normalisation exponent (``c = 2^e``, largest entry of ``M_b`` in ``[0.5, 1)``).
     k_r : ndarray of int, shape (nw,)
         Exponents of ``T_r`` (per row of Delta).
     k_c : ndarray of int, shape (nz,)
@@ -200,9 +200,12 @@ def prescale(M, structure: BlockStructure) -> Prescaling:
     --------
     >>> from mulft.blocks import BlockStructure, ComplexScalar
     >>> s = BlockStructure([ComplexScalar("a"), ComplexScalar("b")])
-    >>> p = prescale(np.array([[1.0, 1e8], [1e-8, 1.0]]), s)
-    >>> p.balanced, np.abs(p.matrix(np.array([[1.0, 1e8], [1e-8, 1.0]]))).max() < 1
-    (True, True)
+    >>> M = np.array([[1.0, 1e8], [1e-8, 1.0]])
+    >>> p = prescale(M, s)
+    >>> p.balanced, p.to_dict()
+    (True, {'normalisation_log2': -1, 'balance_log2': [-13, 13]})
+    >>> p.matrix(M).round(3).tolist()    # exactly 2^-1 T_c M T_r^-1, T = diag(2^-13, 2^13)
+    [[0.5, 0.745], [0.336, 0.5]]
     """
     nw, nz = structure.shape
     A = np.abs(M)
@@ -218,4 +221,5 @@ def prescale(M, structure: BlockStructure) -> Prescaling:
         return Prescaling(e, zeros_r, zeros_c, False)
     k_r = np.repeat(k, np.diff(structure.row_offsets))
     k_c = np.repeat(k, np.diff(structure.col_offsets))
+    e -= int(np.frexp(np.max(np.ldexp(A, e + k_c[:, None] - k_r[None, :])))[1])  # renormalise
     return Prescaling(e, k_r, k_c, True)
