@@ -40,6 +40,7 @@ def check_warm(warm, structure: BlockStructure):
     Returns
     -------
     dict or None
+        None when nothing usable is given (``None``, ``{}``, all entries None).
 
     Raises
     ------
@@ -92,7 +93,7 @@ def check_warm(warm, structure: BlockStructure):
         raise ValueError("warm_start gives 'w' without 'b'")
     if out["b"] is not None and out["w"] is None:
         out["w"] = out["b"]
-    return out
+    return out if any(v is not None for v in out.values()) else None
 
 
 def warm_in(warm, pre: Prescaling):

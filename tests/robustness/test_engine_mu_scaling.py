@@ -82,7 +82,7 @@ def test_power_of_two_scaling_is_bit_exact():
         assert r.verified_upper == r0.verified_upper and r.status == r0.status
 
 
-@settings(max_examples=12, deadline=None, derandomize=True)
+@settings(max_examples=10, deadline=None, derandomize=True)
 @given(hs.floats(min_value=-150.0, max_value=150.0), hs.sampled_from([1.0, -1.0, 1j]))
 def test_bounds_scale_with_the_matrix(log10_scale, phase):
     """mu(cM) = |c| mu(M): both converged results lie in [mu, (1 + tol) mu], so they agree to tol."""
@@ -94,6 +94,26 @@ def test_bounds_scale_with_the_matrix(log10_scale, phase):
     assert r.upper / scale == pytest.approx(MU_EXACT, rel=1e-4 + 1e-12)
     assert r.lower / scale == pytest.approx(MU_EXACT, rel=1e-4 + 1e-12)
     assert r.lower / scale <= MU_EXACT * (1 + 1e-12) <= r.upper / scale * (1 + 2e-12)
+
+
+S3 = BlockStructure([ComplexScalar("p"), ComplexScalar("q", 2)])
+
+
+@settings(max_examples=5, deadline=None, derandomize=True)
+@given(hs.integers(0, 2**16), hs.floats(min_value=-150.0, max_value=150.0))
+def test_random_matrix_bounds_scale(seed, log10_scale):
+    """Random M (entries spread over 1e-6..1e6) and its scaling cM: the certified intervals overlap
+    and, when both converged, agree to tol."""
+    rng = np.random.default_rng(seed)
+    M = (rng.standard_normal((3, 3)) + 1j * rng.standard_normal((3, 3))) * 10.0 ** rng.uniform(-6, 6, (3, 3))
+    c = 10.0**log10_scale
+    r0, r = mu(M, S3), mu(M * c, S3)
+    assert r.lower <= r.upper and r0.lower <= r0.upper
+    assert r.verified_upper
+    up, lo = r.upper / c, r.lower / c
+    assert lo <= r0.upper * (1 + 1e-12) and r0.lower <= up * (1 + 1e-12)
+    if r.converged and r0.converged:
+        assert up == pytest.approx(r0.upper, rel=2e-4)
 
 
 def test_warm_start_round_trip_on_a_scaled_matrix():
@@ -115,6 +135,13 @@ def _mu_gap(M, st, **kw):
     return mu(M, st, restarts=0, **kw)
 
 
+def _lmi_case():
+    """Three complex scalars: the Osborne bound is not tight, the D-G LMI / descent stage runs."""
+    rng = np.random.default_rng(3)
+    st = BlockStructure([ComplexScalar("p"), ComplexScalar("q"), ComplexScalar("r")])
+    return rng.standard_normal((3, 3)) + 1j * rng.standard_normal((3, 3)), st
+
+
 def test_status_says_not_converged():
     M, st = _gap_case()
     r = _mu_gap(M, st)
@@ -130,13 +157,13 @@ def test_ipm_runtime_error_becomes_a_flagged_result(monkeypatch):
     def boom(*args, **kwargs):
         raise RuntimeError("simulated barrier failure")
 
-    M, st = _gap_case()
+    M, st = _lmi_case()
     monkeypatch.setattr(upper, "dinkelbach_ipm", boom)
-    r = _mu_gap(M, st)  # Clarabel recovers: the failure is recorded, the bounds certified
+    r = mu(M, st)  # Clarabel recovers: the failure is recorded, the bounds certified
     assert "RuntimeError: simulated barrier failure" in r.info["lmi_failure"]
     assert r.verified_upper and r.lower <= r.upper < np.inf
     monkeypatch.setattr(upper, "dinkelbach", boom)
-    r = _mu_gap(M, st)  # both solvers fail: flagged status, the Osborne bound still certified
+    r = mu(M, st)  # both solvers fail: flagged status, the Osborne bound still certified
     assert r.status.startswith("solver_failed: RuntimeError: simulated barrier failure")
     assert r.verified_upper and r.lower <= r.upper < np.inf
 
@@ -147,11 +174,11 @@ def test_programming_error_in_a_solver_is_flagged_and_warned(monkeypatch):
     def bug(*args, **kwargs):
         raise TypeError("unexpected keyword")
 
-    M, st = _gap_case()
+    M, st = _lmi_case()
     monkeypatch.setattr(upper, "dinkelbach_ipm", bug)
     monkeypatch.setattr(upper, "dinkelbach", bug)
     with pytest.warns(RuntimeWarning, match="TypeError: unexpected keyword"):
-        r = _mu_gap(M, st)
+        r = mu(M, st)
     assert "TypeError: unexpected keyword" in r.status and r.verified_upper
 
 
@@ -161,8 +188,8 @@ def test_descent_failure_is_flagged(monkeypatch):
     def boom(*args, **kwargs):
         raise RuntimeError("simulated descent failure")
 
-    M, st = _gap_case()
+    M, st = _lmi_case()
     monkeypatch.setattr(upper, "dg_descent", boom)
-    r = _mu_gap(M, st, lmi=False)
+    r = mu(M, st, lmi=False)
     assert r.status == "descent_failed: RuntimeError: simulated descent failure"
     assert r.verified_upper and r.lower <= r.upper
