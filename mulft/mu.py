@@ -303,7 +303,8 @@ def mu(
     tol : float
         Relative gap target: stop refining when ``upper <= (1 + tol) * lower``.
     warm_start : dict, optional
-        ``MuResult.warm`` of a previous call (e.g. the previous frequency).
+        ``MuResult.warm`` of a previous call (e.g. the previous frequency); checked first (a
+        ``TypeError`` / ``ValueError`` names a wrong key, shape or value).
     upper, lower : bool
         Compute the bound (``upper=False`` gives the cheap Osborne bound, ``lower=False`` 0).
     lmi : bool
@@ -314,7 +315,7 @@ def mu(
     rng : int or Generator
         Seed for the randomised restarts (results are deterministic for a fixed seed).
     restarts : int
-        Random restarts of the power iteration when the gap is open.
+        Random restarts (``>= 0``) of the power iteration when the gap is open.
     solver : {"ipm", "clarabel"}
         SDP solver inside the Dinkelbach iteration: the structured barrier method of
         :mod:`mulft.bounds.lmi_ipm` (default, falls back to Clarabel on failure) or Clarabel.

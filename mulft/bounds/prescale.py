@@ -59,9 +59,10 @@ def exact_scale(X, e):
     if X is None:
         return None
     X = np.asarray(X)
-    if np.iscomplexobj(X):
-        return np.ldexp(X.real, e) + 1j * np.ldexp(X.imag, e)
-    return np.ldexp(X, e)
+    with np.errstate(over="ignore", under="ignore"):  # out of range -> inf / 0, checked by callers
+        if np.iscomplexobj(X):
+            return np.ldexp(X.real, e) + 1j * np.ldexp(X.imag, e)
+        return np.ldexp(X, e)
 
 
 def max_exponent(X) -> int:
@@ -121,22 +122,35 @@ class Prescaling:
         """A perturbation for ``M_b`` as the perturbation for ``M`` (``c delta_b``)."""
         return exact_scale(delta, self.e)
 
+    @property
+    def d_shift(self) -> int:
+        """Common exponent of ``(D, G)`` on the way back (0 unless ``|e| > 500``).
+
+        ``(D, G)`` certify together up to a common positive factor; for extreme ``e`` the factor
+        ``2^(e // 2)`` keeps both ``D`` and ``G = T G_b T / c`` inside the float64 range.
+        """
+        return self.e // 2 if abs(self.e) > 500 else 0
+
     def scalings_back(self, D_r, D_c, G):
         """``(D_rb, D_cb, G_b)`` for ``M_b`` as ``(D_r, D_c, G)`` for ``M`` (None passes)."""
-        kr, kc = self.k_r, self.k_c
-        D_r = exact_scale(D_r, kr[:, None] + kr[None, :]) if self.balanced else D_r
-        D_c = exact_scale(D_c, kc[:, None] + kc[None, :]) if self.balanced else D_c
+        kr, kc, sh = self.k_r, self.k_c, self.d_shift
+        er = kr[:, None] + kr[None, :] if self.balanced else 0
+        ec = kc[:, None] + kc[None, :] if self.balanced else 0
+        D_r = exact_scale(D_r, er + sh) if (self.balanced or sh) else D_r
+        D_c = exact_scale(D_c, ec + sh) if (self.balanced or sh) else D_c
         if G is not None:
-            G = exact_scale(G, (kr[:, None] + kc[None, :] if self.balanced else 0) - self.e)
+            G = exact_scale(G, (kr[:, None] + kc[None, :] if self.balanced else 0) - self.e + sh)
         return D_r, D_c, G
 
     def scalings_in(self, D_r, D_c, G):
         """Scalings for ``M`` (e.g. a warm start) as scalings for ``M_b``."""
-        kr, kc = self.k_r, self.k_c
-        D_r = exact_scale(D_r, -(kr[:, None] + kr[None, :])) if self.balanced else D_r
-        D_c = exact_scale(D_c, -(kc[:, None] + kc[None, :])) if self.balanced else D_c
+        kr, kc, sh = self.k_r, self.k_c, self.d_shift
+        er = kr[:, None] + kr[None, :] if self.balanced else 0
+        ec = kc[:, None] + kc[None, :] if self.balanced else 0
+        D_r = exact_scale(D_r, -er - sh) if (self.balanced or sh) else D_r
+        D_c = exact_scale(D_c, -ec - sh) if (self.balanced or sh) else D_c
         if G is not None:
-            G = exact_scale(G, self.e - (kr[:, None] + kc[None, :] if self.balanced else 0))
+            G = exact_scale(G, self.e - sh - (kr[:, None] + kc[None, :] if self.balanced else 0))
         return D_r, D_c, G
 
     def vectors_back(self, b, w):

@@ -11,6 +11,7 @@ and sets ``status = "not converged"`` when the gap target was not met and no oth
 from __future__ import annotations
 
 import dataclasses
+import time
 from collections.abc import Mapping
 
 import numpy as np
@@ -130,9 +131,13 @@ def rescaled(res, pre: Prescaling, M, structure: BlockStructure):
     structure : BlockStructure
         The block structure.
     """
+    t0 = time.perf_counter()
     up, lo = pre.bound_back(res.upper), pre.bound_back(res.lower)
     D_r, D_c, G = pre.scalings_back(res.D, res.D_c, res.G)
     delta = pre.delta_back(res.delta)
+    info = dict(res.info)
+    if delta is not None and not np.all(np.isfinite(delta)):  # 1/lower beyond float64: no certificate
+        delta, lo, info["lower_unrepresentable"] = None, 0.0, True
     if D_r is not None:
         v_up = verify_upper(M, structure, (D_r, D_c), G, up)
     else:  # closed forms without finite scalings (one repeated real / complex scalar)
@@ -143,14 +148,18 @@ def rescaled(res, pre: Prescaling, M, structure: BlockStructure):
         warm["D_r"], warm["D_c"], warm["G"] = pre.scalings_back(warm.get("D_r"), warm.get("D_c"),
                                                                 warm.get("G"))
         warm["b"], warm["w"] = pre.vectors_back(warm.get("b"), warm.get("w"))
+    converged = bool(res.converged and (lo > 0 or res.upper == 0))
     status = res.status
-    if not res.converged and status == "ok":
+    if not converged and status == "ok":
         status = "not converged"
-    info = dict(res.info)
+    timings = dict(res.timings)
+    timings["verify"] = time.perf_counter() - t0
+    timings["total"] = timings.get("total", 0.0) + timings["verify"]
     info["prescale_log2"] = int(pre.e)
     info["balanced"] = bool(pre.balanced)
     return dataclasses.replace(
         res, upper=up, lower=lo, D=D_r, D_c=D_c, G=G, delta=delta,
         gap=(up / lo - 1 if lo > 0 else np.inf), verified_upper=bool(v_up), verified_lower=bool(v_lo),
-        status=status, warm=warm, stages=[(s, pre.bound_back(v)) for s, v in res.stages], info=info,
+        converged=converged, status=status, warm=warm, timings=timings,
+        stages=[(s, pre.bound_back(v)) for s, v in res.stages], info=info,
     )

@@ -82,6 +82,26 @@ def test_power_of_two_scaling_is_bit_exact():
         assert r.verified_upper == r0.verified_upper and r.status == r0.status
 
 
+@pytest.mark.parametrize("k", [1000, -1000])
+def test_extreme_scale_with_a_real_block_keeps_d_and_g_in_range(k):
+    """Near the ends of the float64 range the (D, G) pair is rescaled together: still verified."""
+    rng = np.random.default_rng(3)
+    st = BlockStructure([RealScalar("a"), ComplexScalar("b")])
+    M = rng.standard_normal((2, 2)) + 1j * rng.standard_normal((2, 2))
+    r0 = mu(M, st)
+    r = mu(np.ldexp(M.real, k) + 1j * np.ldexp(M.imag, k), st)
+    assert np.any(r0.G != 0) and np.all(np.isfinite(r.G)) and np.all(np.isfinite(r.D))
+    assert r.upper == np.ldexp(r0.upper, k) and r.lower == np.ldexp(r0.lower, k)
+    assert r.verified_upper and r.verified_lower and r.status == "ok"
+
+
+def test_perturbation_beyond_float64_is_not_a_certificate():
+    """mu(M) ~ 2e-310: delta = 1/mu overflows, so no lower bound is claimed (0, flagged)."""
+    r = mu(M2 * 1e-310, S2)
+    assert r.lower == 0.0 and r.delta is None and not r.verified_lower
+    assert r.info["lower_unrepresentable"] and r.status == "not converged" and r.verified_upper
+
+
 @settings(max_examples=10, deadline=None, derandomize=True)
 @given(hs.floats(min_value=-150.0, max_value=150.0), hs.sampled_from([1.0, -1.0, 1j]))
 def test_bounds_scale_with_the_matrix(log10_scale, phase):
