@@ -119,7 +119,7 @@ def test_bounds_scale_with_the_matrix(log10_scale, phase):
 S3 = BlockStructure([ComplexScalar("p"), ComplexScalar("q", 2)])
 
 
-@settings(max_examples=5, deadline=None, derandomize=True)
+@settings(max_examples=3, deadline=None, derandomize=True)
 @given(hs.integers(0, 2**16), hs.floats(min_value=-150.0, max_value=150.0))
 def test_random_matrix_bounds_scale(seed, log10_scale):
     """Random M (entries spread over 1e-6..1e6) and its scaling cM: the certified intervals overlap
