@@ -16,6 +16,7 @@ import time
 import numpy as np
 import scipy.linalg as sla
 
+from mulft.bounds.lmi_dense import DenseLMI, dense_is_small
 from mulft.bounds.lmi_units import lmi_units
 from mulft.bounds.scalings import ScalingBasis, scaling_basis
 
@@ -301,6 +302,7 @@ def dinkelbach_ipm(M, structure, x0, y0, *, max_iter=30, rtol=1e-10, deadline=No
     n_sdp = n_newton = 0
     gtol = float(gap_tol0)
     stop_rtol = float(stop_rtol)
+    dense = DenseLMI(M, structure) if dense_is_small(structure) else None
     for _ in range(max_iter):
         if deadline is not None and time.perf_counter() > deadline:
             status = stop = "max_time"
@@ -327,7 +329,10 @@ def dinkelbach_ipm(M, structure, x0, y0, *, max_iter=30, rtol=1e-10, deadline=No
                 Tm = None
                 t0 = float(np.linalg.eigvalsh(0.5 * (A + A.conj().T))[-1])
             z0[-1] = max(t0, 0.0) + (_SLACK0 if gtol > 1e-5 or n_sdp else _SLACK0_WARM) * max(abs(lam), 1e-3)
-            z, nn, ok = _barrier_sdp(M, structure, lam, z0, gap_tol=gtol, Tmat=Tm)
+            if dense is not None:
+                z, nn, ok = dense.barrier_sdp(lam, z0, gap_tol=gtol, Tmat=Tm)
+            else:
+                z, nn, ok = _barrier_sdp(M, structure, lam, z0, gap_tol=gtol, Tmat=Tm)
         except (np.linalg.LinAlgError, ValueError, FloatingPointError) as exc:
             status = stop = f"solver_failed: {type(exc).__name__}"
             break

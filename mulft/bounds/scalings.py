@@ -27,6 +27,7 @@ basis of a Hermitian ``k x k`` block is ``e_i e_i^T`` (k entries), ``e_i e_j^T +
 
 from __future__ import annotations
 
+import math
 from functools import lru_cache
 
 import numpy as np
@@ -34,6 +35,9 @@ import numpy as np
 from mulft.blocks import BlockStructure
 
 __all__ = ["ScalingBasis", "scaling_basis", "osborne", "blas_threads"]
+
+
+_DENSE_MAX = 40000  # basis arrays up to this many entries are also kept dense
 
 
 def _herm_basis(k: int) -> np.ndarray:
@@ -135,10 +139,19 @@ class ScalingBasis:
         self._er2, self._ec2, self._eg2 = flat(self.Er), flat(self.Ec), flat(self.EG)
         self._er2t, self._ec2t, self._eg2t = (
             tuple(a.T.tocsr() for a in e) for e in (self._er2, self._ec2, self._eg2))
+        # small bases: dense flattened copies (a dense GEMV costs less than scipy.sparse's call)
+        self._dense = {}
+        for key, E in (("r", self.Er), ("c", self.Ec), ("g", self.EG)):
+            if E.size <= _DENSE_MAX:
+                self._dense[key] = np.ascontiguousarray(E.reshape(E.shape[0], E.shape[1] * E.shape[2]))
         self._er_norm2 = np.einsum("pij,pij->p", self.Er.conj(), self.Er).real
         self._ec_norm2 = np.einsum("pij,pij->p", self.Ec.conj(), self.Ec).real
         self._eg_norm2 = np.einsum("pij,pij->p", self.EG.conj(), self.EG).real
         self.x_identity = self.project_d(np.eye(nw), np.eye(nz))
+        # d_min_eig: first row of each 1x1 scalar or full block, and the larger scalar blocks
+        self._one_by_one = np.array([structure.row_offsets[i] for i, b in enumerate(structure.blocks)
+                                     if not (b.is_scalar and b.rows > 1)], int)
+        self._multi = [i for i, b in enumerate(structure.blocks) if b.is_scalar and b.rows > 1]
         # diagonal-only parameters (one per scalar-block diagonal entry / full block)
         self.is_diag_param = np.array(
             [abs(self.Er[p].imag).max() == 0 and np.count_nonzero(self.Er[p]) == np.trace(self.Er[p]).real
@@ -152,16 +165,22 @@ class ScalingBasis:
         re_t, im_t = parts
         return (re_t @ v + 1j * (im_t @ v)).reshape(shape)
 
+    def _assemble(self, key, v, parts, shape):
+        E = self._dense.get(key)
+        if E is not None:
+            return (np.asarray(v, float) @ E).reshape(shape)
+        return self._comb(v, parts, shape)
+
     def D_r(self, x) -> np.ndarray:
-        return self._comb(x, self._er2t, (self.nw, self.nw))
+        return self._assemble("r", x, self._er2t, (self.nw, self.nw))
 
     def D_c(self, x) -> np.ndarray:
-        return self._comb(x, self._ec2t, (self.nz, self.nz))
+        return self._assemble("c", x, self._ec2t, (self.nz, self.nz))
 
     def G(self, y) -> np.ndarray:
         if self.n_g == 0:
             return np.zeros((self.nw, self.nz), dtype=complex)
-        return self._comb(y, self._eg2t, (self.nw, self.nz))
+        return self._assemble("g", y, self._eg2t, (self.nw, self.nz))
 
     # --- projection onto the structure ----------------------------------------------------
     def project_d(self, D_r, D_c=None) -> np.ndarray:
@@ -191,7 +210,9 @@ class ScalingBasis:
         s = self.structure
         D = self.D_r(x)
         out = np.inf
-        for i, _ in self.d_blocks:
+        if self._one_by_one.size:  # 1x1 and full blocks: the diagonal entry (D_r = d I there)
+            out = float(D.real[self._one_by_one, self._one_by_one].min())
+        for i in self._multi:
             rs = s.row_slice(i)
             out = min(out, float(np.linalg.eigvalsh(D[rs, rs])[0]))
         return out
@@ -241,11 +262,22 @@ def blas_threads(n: int | None = 1):
 
     if n is None:
         return contextlib.nullcontext()
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:
+    global _CONTROLLER
+    if _CONTROLLER is None:
+        try:
+            from threadpoolctl import ThreadpoolController
+        except ImportError:
+            _CONTROLLER = False
+        else:
+            # scanning the loaded libraries costs milliseconds: do it once (numpy's and scipy's
+            # BLAS are loaded by the time mu runs)
+            _CONTROLLER = ThreadpoolController()
+    if _CONTROLLER is False:
         return contextlib.nullcontext()
-    return threadpool_limits(limits=int(n), user_api="blas")
+    return _CONTROLLER.limit(limits=int(n), user_api="blas")
+
+
+_CONTROLLER = None  # threadpoolctl.ThreadpoolController, False when threadpoolctl is absent
 
 
 @lru_cache(maxsize=64)
@@ -281,27 +313,28 @@ def osborne(M, structure: BlockStructure, *, maxiter: int = 50, rtol: float = 1e
     """
     s = structure
     nb = len(s)
-    B = np.empty((nb, nb))
-    for i in range(nb):
-        ci = s.col_slice(i)
-        for j in range(nb):
-            B[i, j] = np.sum(np.abs(M[ci, s.row_slice(j)]) ** 2)
+    P = np.abs(M) ** 2
+    B = np.add.reduceat(np.add.reduceat(P, s.col_offsets[:-1], axis=0), s.row_offsets[:-1], axis=1)
     floor = 1e-12 * max(B.max(), 1e-300)
     B = B + floor
     np.fill_diagonal(B, 0.0)
+    BT = np.ascontiguousarray(B.T)
     logd = np.zeros(nb)
+    d = np.ones(nb)
+    dinv = np.ones(nb)
     # d_i multiplies block row i (z-space) and divides block column i (w-space); sqrt(d) scaling
     for _ in range(maxiter):
         change = 0.0
         for k in range(nb):
-            d = np.exp(logd)
-            R = np.dot(B[k, :], 1.0 / d)  # row k: sum_j B_kj / d_j   (times d_k)
-            C = np.dot(B[:, k], d)  # column k: sum_i d_i B_ik   (divided by d_k)
+            R = float(B[k] @ dinv)  # row k: sum_j B_kj / d_j   (times d_k)
+            C = float(BT[k] @ d)  # column k: sum_i d_i B_ik   (divided by d_k)
             if R <= 0 or C <= 0:
                 continue
-            new = 0.5 * (np.log(C) - np.log(R))
+            new = 0.5 * (math.log(C) - math.log(R))
             change = max(change, abs(new - logd[k]))
             logd[k] = new
+            d[k] = math.exp(new)
+            dinv[k] = 1.0 / d[k]
         if change < rtol:
             break
     logd -= logd.mean()
