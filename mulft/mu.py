@@ -304,7 +304,10 @@ def mu(
         Relative gap target: stop refining when ``upper <= (1 + tol) * lower``.
     warm_start : dict, optional
         ``MuResult.warm`` of a previous call (e.g. the previous frequency); checked first (a
-        ``TypeError`` / ``ValueError`` names a wrong key, shape or value).
+        ``TypeError`` / ``ValueError`` names a wrong key, shape or value). With
+        ``lmi_done=True`` its ``D_r, D_c, G`` are this matrix's own D-G LMI scalings
+        (:func:`mulft.bounds.upper.dg_upper_batch`): they are re-certified and the LMI is not run
+        again.
     upper, lower : bool
         Compute the bound (``upper=False`` gives the cheap Osborne bound, ``lower=False`` 0).
     lmi : bool
@@ -381,7 +384,7 @@ def _mu(M, structure, tol, warm_start, upper, lower, lmi, max_time, rng, restart
         M, structure, lmi=(lmi and upper), warm=warm, deadline=deadline, lower=lo, tol=tol,
         solver=solver, descent=None if upper else False,
     )
-    if warm and ub["beta"] > (1 + tol) * lo:
+    if warm and not warm.get("lmi_done") and ub["beta"] > (1 + tol) * lo:
         # a warm start may only tighten: when it did not converge, the fresh start runs too and
         # the better bound is kept (so a sweep's bounds do not depend on how its grid is chunked)
         fresh = upper_bound_stages(M, structure, lmi=(lmi and upper), warm=None, deadline=deadline,

@@ -32,6 +32,7 @@ import numpy as np
 from mulft.mu import mu
 from mulft.plant import default_frequency_grid, plant_blocks, plant_freqresp
 from mulft.serialize import json_float
+from mulft.sweep_batch import solve_points
 
 __all__ = ["MuSweep", "mu_sweep", "mu_solver"]
 
@@ -81,13 +82,7 @@ def _one_point(solver, m, structure, tol, warm, opts):
 
 def _run_chunk(args):
     solver, ms, structure, tol, opts = args
-    solver = mu_solver(solver)
-    out, warm = [], None
-    for m in ms:
-        r = _one_point(solver, m, structure, tol, warm, opts)
-        warm = getattr(r, "warm", None)
-        out.append(r)
-    return out
+    return solve_points(mu_solver(solver), ms, structure, tol, opts, _one_point)
 
 
 @dataclass
@@ -252,14 +247,8 @@ def mu_sweep(sys, omega=None, *, tol=1e-3, executor=None, progress=True, refine=
     results = []
     try:
         if executor is None:
-            f = mu_solver(solver)
-            warm = None
-            for m in ms:
-                r = _one_point(f, m, st, tol, warm, mu_options)
-                warm = getattr(r, "warm", None)
-                results.append(r)
-                if bar is not None:
-                    bar.update(1)
+            results = solve_points(mu_solver(solver), ms, st, tol, mu_options, _one_point,
+                                   on_done=None if bar is None else bar.update)
         else:
             jobs = [(solver, c, st, tol, mu_options) for c in chunks]
             for out in executor.map(_run_chunk, jobs):

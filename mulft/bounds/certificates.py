@@ -24,7 +24,8 @@ from mulft.blocks import BlockStructure
 from mulft.bounds.prescale import exact_scale, max_exponent
 from mulft.bounds.scalings import scaling_basis
 
-__all__ = ["verify_upper", "verify_lower", "certified_upper", "check_matrix", "UPPER_INFLATION"]
+__all__ = ["verify_upper", "verify_lower", "certified_upper", "check_matrix", "UPPER_INFLATION",
+           "certified_upper_stack", "verify_upper_stack"]
 
 #: relative inflation of the certified beta^2 (the reported upper bound is sqrt of it)
 UPPER_INFLATION = 1e-9
@@ -264,3 +265,114 @@ def verify_lower(M, structure: BlockStructure, delta, lower=None) -> bool:
     if lower is not None and abs(1.0 / nrm - float(lower)) > 1e-9 * float(lower):
         return False
     return True
+
+
+def _herm(X):
+    return 0.5 * (X + np.swapaxes(X.conj(), -1, -2))
+
+
+def _chol_ok_stack(X) -> np.ndarray:
+    """Per-matrix Cholesky success of a stack of Hermitian matrices (one stacked call when all pass)."""
+    X = _herm(X)
+    try:
+        np.linalg.cholesky(X)
+        return np.ones(X.shape[0], bool)
+    except np.linalg.LinAlgError:
+        return np.array([_chol_ok(x) for x in X], bool)
+
+
+def certified_upper_stack(Ms, structure: BlockStructure, D_r, D_c, G=None):
+    """:func:`certified_upper` (with projection) for a stack of matrices and scalings.
+
+    The same float64 computation matrix by matrix (stacked numpy calls); a matrix whose stacked
+    factorisation fails is redone by :func:`certified_upper` itself.
+
+    Parameters
+    ----------
+    Ms : ndarray (k, nz, nw)
+        The matrices.
+    structure : BlockStructure
+        Their block structure.
+    D_r, D_c : ndarray (k, nw, nw), (k, nz, nz)
+        Scalings.
+    G : ndarray (k, nw, nz), optional
+        G scalings (zero when None).
+
+    Returns
+    -------
+    beta : ndarray (k,)
+        Certified bounds (``inf`` where nothing is certified).
+    (D_r, D_c, G) : the projected scalings, stacked.
+    """
+    basis = scaling_basis(structure)
+    Ms = np.asarray(Ms, complex)
+    k = Ms.shape[0]
+    D_r, D_c = np.asarray(D_r, complex), np.asarray(D_c, complex)
+    G = np.zeros((k, basis.nw, basis.nz), complex) if G is None else np.asarray(G, complex)
+    num = (np.einsum("pij,kij->kp", basis.Er.conj(), D_r).real
+           + np.einsum("pij,kij->kp", basis.Ec.conj(), D_c).real)
+    X = num / (np.einsum("pij,pij->p", basis.Er.conj(), basis.Er).real
+               + np.einsum("pij,pij->p", basis.Ec.conj(), basis.Ec).real)
+    D_r = np.einsum("kp,pij->kij", X, basis.Er)
+    D_c = np.einsum("kp,pij->kij", X, basis.Ec)
+    if basis.n_g:
+        Y = np.einsum("pij,kij->kp", basis.EG.conj(), G).real / np.einsum(
+            "pij,pij->p", basis.EG.conj(), basis.EG).real
+        G = np.einsum("kp,pij->kij", Y, basis.EG)
+    else:
+        G = np.zeros_like(G)
+    beta = np.full(k, np.inf)
+    finite = (np.isfinite(D_r).all(axis=(1, 2)) & np.isfinite(D_c).all(axis=(1, 2))
+              & np.isfinite(G).all(axis=(1, 2)))
+    Mh = np.swapaxes(Ms.conj(), 1, 2)
+    GM = G @ Ms
+    A = _herm(Mh @ D_c @ Ms + 1j * (GM - np.swapaxes(GM.conj(), 1, 2)))
+    Bm = _herm(D_r)
+    redo = ~finite | ~np.any(Ms, axis=(1, 2))
+    try:
+        L = np.linalg.cholesky(np.where(redo[:, None, None], np.eye(basis.nw), Bm))
+    except np.linalg.LinAlgError:
+        L, redo = None, np.ones(k, bool)
+    if L is not None:
+        Li = np.linalg.inv(L)
+        w = np.linalg.eigvalsh(_herm(Li @ A @ np.swapaxes(Li.conj(), 1, 2)))
+        lam = np.maximum(w[:, -1], 64 * np.finfo(float).eps * (np.abs(w).max(axis=1) + 1e-300))
+        b2 = lam * (1 + UPPER_INFLATION)
+        good = _chol_ok_stack(b2[:, None, None] * Bm - A) & ~redo
+        beta[good] = np.sqrt(b2[good])
+        redo |= ~good
+    for i in np.nonzero(redo)[0]:
+        beta[i] = certified_upper(Ms[i], structure, D_r[i], D_c[i], G[i], project=False)[0]
+    return beta, (D_r, D_c, G)
+
+
+def verify_upper_stack(Ms, structure: BlockStructure, D_r, D_c, G, beta) -> np.ndarray:
+    """:func:`verify_upper` for stacks (same checks, matrix by matrix; stacked Cholesky factors).
+
+    Parameters
+    ----------
+    Ms : ndarray (k, nz, nw)
+        The matrices.
+    structure : BlockStructure
+        Their block structure.
+    D_r, D_c, G : ndarray
+        Stacked scalings.
+    beta : ndarray (k,)
+        The claimed upper bounds.
+
+    Returns
+    -------
+    ndarray of bool
+    """
+    basis = scaling_basis(structure)
+    beta = np.asarray(beta, float)
+    zero = (beta == 0) & ~np.any(Ms, axis=(1, 2))
+    ok = np.isfinite(beta) & (beta > 0)
+    ok &= np.array([_in_structure(r, c, g, basis) for r, c, g in zip(D_r, D_c, G)], bool)
+    ok &= _chol_ok_stack(D_r)
+    Mh = np.swapaxes(Ms.conj(), 1, 2)
+    GM = G @ Ms
+    A = Mh @ D_c @ Ms + 1j * (GM - np.swapaxes(GM.conj(), 1, 2))
+    bb = np.where(ok, beta, 1.0) ** 2
+    ok &= _chol_ok_stack(bb[:, None, None] * D_r - _herm(A))
+    return ok | (zero & _chol_ok_stack(D_r))

@@ -29,14 +29,14 @@ import scipy.linalg.lapack as lapack
 from mulft.bounds.lmi_units import lmi_units
 from mulft.bounds.scalings import scaling_basis
 
-__all__ = ["DenseLMI", "dense_is_small"]
+__all__ = ["DenseLMI", "dense_is_small", "TAU0_GAP", "TAU_FACTOR", "CENTRE_TOL"]
 
 #: the dense solver is used while ``m * N^2`` (parameters x LMI entries) stays below this
 DENSE_MAX_WORK = 30000
 
-_TAU0_GAP = 0.1  # first barrier weight: duality gap ~ this x lambda (as in lmi_ipm)
-_TAU_FACTOR = 60.0  # barrier weight increase per centring
-_CENTRE_TOL = 1e-3  # half the Newton decrement at which an intermediate centring stops
+TAU0_GAP = 0.1  # first barrier weight: duality gap ~ this x lambda (as in lmi_ipm)
+TAU_FACTOR = 60.0  # barrier weight increase per centring
+CENTRE_TOL = 1e-3  # half the Newton decrement at which an intermediate centring stops
 
 
 def dense_is_small(structure) -> bool:
@@ -132,12 +132,12 @@ class DenseLMI:
         n_psd = sum(E.shape[1] for _, E in psd)
         self.N = N = nw + n_psd
         self._F = np.zeros((m, N, N), complex)
-        self._F0 = np.zeros((N, N), complex)
+        self.F0 = np.zeros((N, N), complex)
         off = nw
         for sl, E in psd:
             k = E.shape[1]
             self._F[sl, off : off + k, off : off + k] = E
-            self._F0[off : off + k, off : off + k] = -eps * np.eye(k)
+            self.F0[off : off + k, off : off + k] = -eps * np.eye(k)
             off += k
         # linear inequalities B z + b0 > 0: scalar D parameters > eps, |y| < g_max
         pos = np.asarray(tr.pos_params, int)
@@ -150,12 +150,12 @@ class DenseLMI:
         B[pos.size + j, nd + j] = -1.0
         B[pos.size + ng + j, nd + j] = 1.0
         b0[pos.size :] = g_max
-        self._B, self._BT, self._b0 = B, np.ascontiguousarray(B.T), b0
+        self.B, self.BT, self.b0 = B, np.ascontiguousarray(B.T), b0
         self.nu = N + nl
         self.a = np.zeros(m)
         self.a[:nd] = tr.trace_row
 
-    def _family(self, lam, Tmat):
+    def family(self, lam, Tmat):
         """``F_p`` for this ``lambda`` and normalisation ``T`` (flattened, ``(m, N * N)``)."""
         nw, nd, ng = self.nw, self.nd, self.ng
         F = self._F
@@ -187,9 +187,9 @@ class DenseLMI:
         (z, n_newton, ok)
         """
         N, m = self.N, self.m
-        F, Ff = self._family(lam, Tmat)
-        F0 = self._F0
-        B, BT, b0, a = self._B, self._BT, self._b0, self.a
+        F, Ff = self.family(lam, Tmat)
+        F0 = self.F0
+        B, BT, b0, a = self.B, self.BT, self.b0, self.a
         nu = self.nu
 
         def factor(z):
@@ -257,7 +257,7 @@ class DenseLMI:
         if fac is None:
             return z, 0, False
         scale = max(abs(lam), 1e-3)
-        tau = nu / max(_TAU0_GAP * scale, 1e-12)
+        tau = nu / max(TAU0_GAP * scale, 1e-12)
         tau_final = nu / (gap_tol * scale)
         n_newton = 0
         while True:
@@ -271,7 +271,7 @@ class DenseLMI:
                 dec = -g @ dz
                 if not np.isfinite(dec):
                     return z, n_newton, False
-                if dec / 2 <= (1e-9 if final else _CENTRE_TOL) or (final and dec < 1e-7):
+                if dec / 2 <= (1e-9 if final else CENTRE_TOL) or (final and dec < 1e-7):
                     break
                 step = exact_step(dz, Li, fac[1], tau)
                 while True:
@@ -287,4 +287,4 @@ class DenseLMI:
                     return z, n_newton, False
             if final:
                 return z, n_newton, True
-            tau = min(tau * _TAU_FACTOR, tau_final)
+            tau = min(tau * TAU_FACTOR, tau_final)

@@ -16,16 +16,15 @@ import time
 import numpy as np
 import scipy.linalg as sla
 
-from mulft.bounds.lmi_dense import DenseLMI, dense_is_small
+from mulft.bounds.lmi_dense import TAU0_GAP, DenseLMI, dense_is_small
 from mulft.bounds.lmi_units import lmi_units
 from mulft.bounds.scalings import ScalingBasis, scaling_basis
 
 __all__ = ["dinkelbach_ipm", "lambda_max"]
 
-_GTOL_FACTOR = 1e-3  # next SDP gap = this x the last relative improvement
-_TAU0_GAP = 0.1  # first barrier weight: duality gap ~ this x lambda
-_SLACK0 = 0.05  # start slack of t above lambda_max(A - lam D_k, D_k), relative to lambda
-_SLACK0_WARM = 0.05  # the same for a first SDP from a descent warm start
+GTOL_FACTOR = 1e-3  # next SDP gap = this x the last relative improvement
+SLACK0 = 0.05  # start slack of t above lambda_max(A - lam D_k, D_k), relative to lambda
+SLACK0_WARM = 0.05  # the same for a first SDP from a descent warm start
 
 
 def lambda_max(M, basis: ScalingBasis, x, y) -> float:
@@ -202,7 +201,7 @@ def _barrier_sdp(M, structure, lam, z0, *, eps=1e-9, g_max=1e4, gap_tol=1e-10, m
     fval, fac = barrier(z)
     if not np.isfinite(fval):
         return z, 0, False
-    tau = nu / max(_TAU0_GAP * max(abs(lam), 1e-3), 1e-12)
+    tau = nu / max(TAU0_GAP * max(abs(lam), 1e-3), 1e-12)
     n_newton = 0
     tau_final = nu / (gap_tol * max(abs(lam), 1e-3))
     while True:
@@ -328,7 +327,7 @@ def dinkelbach_ipm(M, structure, x0, y0, *, max_iter=30, rtol=1e-10, deadline=No
             if not np.isfinite(t0):
                 Tm = None
                 t0 = float(np.linalg.eigvalsh(0.5 * (A + A.conj().T))[-1])
-            z0[-1] = max(t0, 0.0) + (_SLACK0 if gtol > 1e-5 or n_sdp else _SLACK0_WARM) * max(abs(lam), 1e-3)
+            z0[-1] = max(t0, 0.0) + (SLACK0 if gtol > 1e-5 or n_sdp else SLACK0_WARM) * max(abs(lam), 1e-3)
             if dense is not None:
                 z, nn, ok = dense.barrier_sdp(lam, z0, gap_tol=gtol, Tmat=Tm)
             else:
@@ -349,7 +348,7 @@ def dinkelbach_ipm(M, structure, x0, y0, *, max_iter=30, rtol=1e-10, deadline=No
             if rel <= stop_rtol and accurate:
                 status, stop = "ok", ("converged" if stop_rtol <= 1e-8 else "small_gain")
                 break
-            gtol = float(np.clip(_GTOL_FACTOR * rel, 1e-10, gap_tol0))
+            gtol = float(np.clip(GTOL_FACTOR * rel, 1e-10, gap_tol0))
         elif not accurate:
             gtol = max(min(stop_rtol, gtol * 1e-2), 1e-10)  # no progress at low accuracy: sharpen
         else:

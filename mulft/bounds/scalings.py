@@ -34,7 +34,7 @@ import numpy as np
 
 from mulft.blocks import BlockStructure
 
-__all__ = ["ScalingBasis", "scaling_basis", "osborne", "blas_threads"]
+__all__ = ["ScalingBasis", "scaling_basis", "osborne", "osborne_stack", "blas_threads"]
 
 
 _DENSE_MAX = 40000  # basis arrays up to this many entries are also kept dense
@@ -217,6 +217,29 @@ class ScalingBasis:
             out = min(out, float(np.linalg.eigvalsh(D[rs, rs])[0]))
         return out
 
+    def stack_d(self, X):
+        """Stacked ``(D_r, D_c)`` of parameter rows ``X`` (k, n_d)."""
+        X = np.asarray(X, float)
+        return np.einsum("kp,pij->kij", X, self.Er), np.einsum("kp,pij->kij", X, self.Ec)
+
+    def stack_g(self, Y):
+        """Stacked ``G`` of parameter rows ``Y`` (k, n_g)."""
+        Y = np.asarray(Y, float)
+        if self.n_g == 0:
+            return np.zeros((Y.shape[0], self.nw, self.nz), complex)
+        return np.einsum("kp,pij->kij", Y, self.EG)
+
+    def d_min_eig_stack(self, X) -> np.ndarray:
+        """:meth:`d_min_eig` of each parameter row of ``X`` (k, n_d)."""
+        D = self.stack_d(X)[0]
+        out = np.full(D.shape[0], np.inf)
+        if self._one_by_one.size:
+            out = D.real[:, self._one_by_one, self._one_by_one].min(axis=1)
+        for i in self._multi:
+            rs = self.structure.row_slice(i)
+            out = np.minimum(out, np.linalg.eigvalsh(D[:, rs, rs])[:, 0])
+        return out
+
     # --- helpers for congruence by block-diagonal commuting factors ---------------------
     def block_sqrt(self, x, inverse: bool = False) -> tuple[np.ndarray, np.ndarray]:
         """``(S_r, S_c)`` with ``S_r = D_r^{1/2}`` (or ``D_r^{-1/2}``), blockwise."""
@@ -278,6 +301,48 @@ def blas_threads(n: int | None = 1):
 
 
 _CONTROLLER = None  # threadpoolctl.ThreadpoolController, False when threadpoolctl is absent
+
+
+def osborne_stack(Ms, structure: BlockStructure, *, maxiter: int = 50, rtol: float = 1e-4) -> np.ndarray:
+    """:func:`osborne` for a stack of matrices (k, nz, nw): rows of ``d``, one per matrix.
+
+    The sweeps run for all matrices together; a matrix stops changing once its own sweep changed
+    less than ``rtol`` (as in :func:`osborne`), so its ``d`` does not depend on the others.
+
+    Parameters
+    ----------
+    Ms : ndarray (k, nz, nw)
+        The matrices.
+    structure : BlockStructure
+        The block structure.
+    maxiter, rtol
+        As in :func:`osborne`.
+    """
+    s = structure
+    nb = len(s)
+    P = np.abs(np.asarray(Ms)) ** 2
+    B = np.add.reduceat(np.add.reduceat(P, s.col_offsets[:-1], axis=1), s.row_offsets[:-1], axis=2)
+    B = B + 1e-12 * np.maximum(B.max(axis=(1, 2)), 1e-300)[:, None, None]
+    B[:, np.arange(nb), np.arange(nb)] = 0.0
+    k = B.shape[0]
+    logd = np.zeros((k, nb))
+    live = np.ones(k, bool)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for _ in range(maxiter):
+            change = np.zeros(k)
+            for j in range(nb):
+                d = np.exp(logd)
+                R = np.einsum("kj,kj->k", B[:, j, :], 1.0 / d)
+                C = np.einsum("ki,ki->k", B[:, :, j], d)
+                upd = live & (R > 0) & (C > 0)
+                new = 0.5 * (np.log(np.where(upd, C, 1.0)) - np.log(np.where(upd, R, 1.0)))
+                change = np.where(upd, np.maximum(change, np.abs(new - logd[:, j])), change)
+                logd[:, j] = np.where(upd, new, logd[:, j])
+            live &= ~(change < rtol)
+            if not live.any():
+                break
+    logd -= logd.mean(axis=1, keepdims=True)
+    return np.exp(logd)
 
 
 @lru_cache(maxsize=64)

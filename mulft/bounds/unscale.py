@@ -23,7 +23,7 @@ from mulft.bounds.prescale import Prescaling
 __all__ = ["check_warm", "warm_in", "rescaled", "WARM_KEYS"]
 
 #: keys of ``MuResult.warm`` (all optional)
-WARM_KEYS = ("D_r", "D_c", "G", "b", "w")
+WARM_KEYS = ("D_r", "D_c", "G", "b", "w", "lmi_done")
 
 
 def check_warm(warm, structure: BlockStructure):
@@ -34,7 +34,8 @@ def check_warm(warm, structure: BlockStructure):
     warm : dict or None
         Keys among :data:`WARM_KEYS`, each None or a finite array: ``D_r`` ``nw x nw``, ``D_c``
         ``nz x nz`` (defaults to ``D_r`` for square structures), ``G`` ``nw x nz``, ``b`` and
-        ``w`` of length ``nw`` (``w`` defaults to ``b``), with ``(nw, nz) = structure.shape``.
+        ``w`` of length ``nw`` (``w`` defaults to ``b``), with ``(nw, nz) = structure.shape``;
+        ``lmi_done`` (bool): ``D_r, D_c, G`` are this matrix's own D-G LMI scalings.
     structure : BlockStructure
         The structure of the call.
 
@@ -68,6 +69,9 @@ def check_warm(warm, structure: BlockStructure):
     nw, nz = structure.shape
     shapes = {"D_r": (nw, nw), "D_c": (nz, nz), "G": (nw, nz), "b": (nw,), "w": (nw,)}
     out = {}
+    lmi_done = warm.get("lmi_done", False)
+    if not isinstance(lmi_done, (bool, np.bool_)):
+        raise ValueError(f"warm_start['lmi_done'] must be True or False, got {lmi_done!r}")
     for key, shape in shapes.items():
         v = warm.get(key)
         if v is None:
@@ -94,7 +98,10 @@ def check_warm(warm, structure: BlockStructure):
         raise ValueError("warm_start gives 'w' without 'b'")
     if out["b"] is not None and out["w"] is None:
         out["w"] = out["b"]
-    return out if any(v is not None for v in out.values()) else None
+    if not any(v is not None for v in out.values()):
+        return None
+    out["lmi_done"] = bool(lmi_done) and out["D_r"] is not None
+    return out
 
 
 def warm_in(warm, pre: Prescaling):
@@ -111,7 +118,7 @@ def warm_in(warm, pre: Prescaling):
         return warm
     D_r, D_c, G = pre.scalings_in(warm["D_r"], warm["D_c"], warm["G"])
     b, w = pre.vectors_in(warm["b"], warm["w"])
-    return {"D_r": D_r, "D_c": D_c, "G": G, "b": b, "w": w}
+    return {"D_r": D_r, "D_c": D_c, "G": G, "b": b, "w": w, "lmi_done": warm.get("lmi_done", False)}
 
 
 def rescaled(res, pre: Prescaling, M, structure: BlockStructure):

@@ -29,12 +29,14 @@ import warnings
 import numpy as np
 
 from mulft.blocks import BlockStructure
-from mulft.bounds.certificates import certified_upper
+from mulft.bounds.certificates import certified_upper, certified_upper_stack
 from mulft.bounds.descent import dg_descent
 from mulft.bounds.lmi import dinkelbach, dinkelbach_ipm
-from mulft.bounds.scalings import osborne, scaling_basis
+from mulft.bounds.lmi_batch import dinkelbach_batch
+from mulft.bounds.lmi_dense import dense_is_small
+from mulft.bounds.scalings import osborne, osborne_stack, scaling_basis
 
-__all__ = ["upper_bound_stages", "lmi_is_large"]
+__all__ = ["upper_bound_stages", "lmi_is_large", "dg_upper_batch"]
 
 
 class _Best:
@@ -203,14 +205,16 @@ def upper_bound_stages(
         Dr[rs, rs] = d[i] * np.eye(rs.stop - rs.start)
         Dc[cs, cs] = d[i] * np.eye(cs.stop - cs.start)
     best.offer(*certified_upper(M, structure, Dr, Dc), "osborne")
+    lmi_done = warm is not None and bool(warm.get("lmi_done"))
     if warm is not None and warm.get("D_r") is not None:
         try:
-            best.offer(
-                *certified_upper(M, structure, warm["D_r"], warm["D_c"], warm.get("G")), "warm"
-            )
+            best.offer(*certified_upper(M, structure, warm["D_r"], warm["D_c"], warm.get("G")),
+                       "lmi_batch" if lmi_done else "warm")
         except (ValueError, np.linalg.LinAlgError):
             pass
     timings["upper_osborne"] = time.perf_counter() - t1
+    if lmi_done:  # scalings of this very matrix's LMI (dg_upper_batch), re-certified above
+        return _pack(best, status, timings, extra={"lmi_stop": "batched"})
     if best.beta <= (1 + tol) * lower or best.beta == 0 or not (lmi or descent):
         return _pack(best, status, timings)
     # descent and LMI on the balanced, normalised matrix
@@ -317,4 +321,95 @@ def _pack(best, status, timings, extra=None):
     }
     if extra:
         out.update(extra)
+    return out
+
+
+def dg_upper_batch(Ms, structure: BlockStructure, *, tol: float = 1e-4):
+    """Certified D-G upper bounds of many matrices with one structure, LMIs solved in lockstep.
+
+    For each matrix the stages of :func:`upper_bound_stages` without a warm start (``sigma_max``,
+    Osborne, the D-G LMI from the better of the two on the balanced matrix), with the Dinkelbach
+    iterations of all matrices run together (:func:`mulft.bounds.lmi_batch.dinkelbach_batch`).
+    Every matrix starts from its own Osborne scalings, so its bound does not depend on the others.
+    The bounds are recomputed and confirmed in float64 by
+    :func:`mulft.bounds.certificates.certified_upper`, as in the one-matrix path.
+
+    Parameters
+    ----------
+    Ms : ndarray (k, nz, nw)
+        The matrices.
+    structure : BlockStructure
+        Their block structure: more than one block, small enough for
+        :func:`mulft.bounds.lmi_dense.dense_is_small` (else ``ValueError``).
+    tol : float
+        Relative gap target (sets the LMI stopping rule as in :func:`upper_bound_stages`).
+
+    Returns
+    -------
+    list of dict
+        Per matrix ``beta`` (certified), ``D_r``, ``D_c``, ``G``, ``method``, ``n_sdp`` and
+        ``n_newton``; pass ``dict(D_r=..., D_c=..., G=..., lmi_done=True)`` as ``warm_start`` of
+        :func:`mulft.mu` to reuse the certificate for that matrix.
+
+    Examples
+    --------
+    >>> from mulft.blocks import BlockStructure, RealScalar, ComplexScalar
+    >>> st = BlockStructure([RealScalar("a"), ComplexScalar("b")])
+    >>> Ms = np.array([[[1.0, 2.0], [0.5, 1.0j]], [[0.2, 1.0], [1.0, 0.3]]], complex)
+    >>> [round(r["beta"], 6) for r in dg_upper_batch(Ms, st)] == [
+    ...     round(upper_bound_stages(M, st)["beta"], 6) for M in Ms]
+    True
+    """
+    if len(structure) < 2 or not dense_is_small(structure):
+        raise ValueError("dg_upper_batch needs a structure of at least two blocks with a small LMI")
+    basis = scaling_basis(structure)
+    nw, nz = structure.shape
+    Ms = np.asarray(Ms, complex)
+    k = Ms.shape[0]
+    rsz, csz = np.diff(structure.row_offsets), np.diff(structure.col_offsets)
+    eye_r, eye_c = np.broadcast_to(np.eye(nw), (k, nw, nw)), np.broadcast_to(np.eye(nz), (k, nz, nz))
+    beta, scal = certified_upper_stack(Ms, structure, eye_r, eye_c)
+    d = osborne_stack(Ms, structure)
+    dr, dc = np.repeat(d, rsz, axis=1), np.repeat(d, csz, axis=1)
+    b_os, scal_os = certified_upper_stack(Ms, structure, _diag_stack(dr), _diag_stack(dc))
+    method = np.array(["sigma_max"] * k, dtype=object)
+    use_os = b_os < beta
+    beta = np.where(use_os, b_os, beta)
+    scal = tuple(np.where(use_os[:, None, None], a, b) for a, b in zip(scal_os, scal))
+    method[use_os] = "osborne"
+    n_sdp, n_newton = np.zeros(k, int), np.zeros(k, int)
+    # the LMI on the balanced, normalised matrix (start D diagonal: sigma_max or Osborne)
+    sr = np.sqrt(np.where(use_os[:, None], dr, 1.0))
+    sc = np.sqrt(np.where(use_os[:, None], dc, 1.0))
+    Mb = sc[:, :, None] * Ms / sr[:, None, :]
+    s = np.linalg.norm(Mb, 2, axis=(1, 2))
+    todo = np.nonzero((beta > 0) & np.isfinite(beta) & (s > 0) & np.isfinite(s))[0]
+    if todo.size:
+        res = dinkelbach_batch(Mb[todo] / s[todo, None, None], structure,
+                               np.tile(basis.x_identity, (todo.size, 1)), np.zeros((todo.size, basis.n_g)),
+                               stop_rtol=_lmi_stop_rtol(tol, False))
+        Drt, Dct = basis.stack_d(np.stack([r["x"] for r in res]))
+        Gt = basis.stack_g(np.stack([r["y"] for r in res]).reshape(todo.size, basis.n_g))
+        srt, sct, st = sr[todo], sc[todo], s[todo]
+        b_lmi, scal_lmi = certified_upper_stack(
+            Ms[todo], structure, srt[:, :, None] * Drt * srt[:, None, :],
+            sct[:, :, None] * Dct * sct[:, None, :], st[:, None, None] * (srt[:, :, None] * Gt * sct[:, None, :]))
+        better = b_lmi < beta[todo]
+        for j in np.nonzero(better)[0]:
+            i = todo[j]
+            beta[i] = b_lmi[j]
+            for a, b in zip(scal, scal_lmi):
+                a[i] = b[j]
+            method[i] = "lmi"
+        n_sdp[todo] = [r["n_sdp"] for r in res]
+        n_newton[todo] = [r["n_newton"] for r in res]
+    return [{"beta": float(beta[i]), "D_r": scal[0][i], "D_c": scal[1][i], "G": scal[2][i],
+             "method": str(method[i]), "n_sdp": int(n_sdp[i]), "n_newton": int(n_newton[i])}
+            for i in range(k)]
+
+
+def _diag_stack(v):
+    out = np.zeros(v.shape + v.shape[-1:], complex)
+    idx = np.arange(v.shape[-1])
+    out[:, idx, idx] = v
     return out
