@@ -77,7 +77,16 @@ def main(argv=None):
                     help="repeated-real case: descent bound only (skip the ~30-60 s LMI polish)")
     ap.add_argument("--lower-stats", action="store_true",
                     help="lower/upper statistics of the full mu on 30 random mixed cases")
+    ap.add_argument("--small", action="store_true",
+                    help="only the small-problem table: 5 seeded n = 6 cases, CPU time, interleaved")
     args = ap.parse_args(argv)
+    if args.small:
+        from slycot import ab13md
+
+        print("load average at start: {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
+        small_cases(ab13md, max(args.repeat, 5))
+        print("load average at end: {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
+        return
     from slycot import ab13md
 
     print("load average at start: {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
@@ -135,7 +144,37 @@ def main(argv=None):
               f"{inf['n_sdp']} SDP / {inf['n_newton']} Newton steps, lower from {inf['lower_stage']!r}")
     if args.lower_stats:
         lower_stats()
+    if args.small:
+        small_cases(ab13md, args.repeat)
     print("load average at end: {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
+
+
+def small_cases(ab13md, repeat):
+    """One small ``mu`` upper bound (n = 6) against AB13MD: CPU times interleaved, medians."""
+    print("\nSmall problems: n = 6, 3 real + 3 complex scalars, 5 seeded random complex M, upper "
+          f"bound only; median CPU ms over {repeat} interleaved runs")
+    print(f"{'case':>4} {'AB13MD ub':>12} {'ours ub':>12} {'ours/AB-1':>10} {'AB ms':>7} {'ours ms':>8} "
+          f"{'ratio':>6} {'#Newton':>7}")
+    rng = np.random.default_rng(2024)
+    s = BlockStructure([RealScalar(f"r{i}") for i in range(3)] + [ComplexScalar(f"c{i}") for i in range(3)])
+    itype = np.array([1, 1, 1, 2, 2, 2])
+    ratios = []
+    for k in range(5):
+        M = rng.standard_normal((6, 6)) + 1j * rng.standard_normal((6, 6))
+        mu(M, s, lower=False)
+        ta, tu = [], []
+        for _ in range(repeat):
+            t = time.process_time()
+            ab = ab13md(M, np.ones(6, dtype=int), itype)
+            ta.append(time.process_time() - t)
+            t = time.process_time()
+            r = mu(M, s, lower=False)
+            tu.append(time.process_time() - t)
+        ratios.append(np.median(tu) / np.median(ta))
+        print(f"{k:>4} {ab[0]:>12.8f} {r.upper:>12.8f} {r.upper / ab[0] - 1:>10.1e} "
+              f"{1e3 * np.median(ta):>7.2f} {1e3 * np.median(tu):>8.2f} {ratios[-1]:>6.2f} "
+              f"{r.info['n_newton']:>7}")
+    print(f"median time ratio {np.median(ratios):.2f}")
 
 
 def lower_stats():

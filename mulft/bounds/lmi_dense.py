@@ -60,6 +60,7 @@ def dense_is_small(structure) -> bool:
     return tr.m * big_n * big_n <= DENSE_MAX_WORK
 
 
+LINE_RTOL = 1e-7  # relative accuracy of the exact line search
 _PY_LOOP_MAX = 48  # below this many terms the 1-D line search runs on Python floats (cheaper)
 
 
@@ -89,7 +90,7 @@ def _line_min(r, lin, hi):
         sn = sk - d1 / d2 if d2 > 0 else 0.5 * (lo + hi)
         if not (lo < sn < hi):
             sn = 0.5 * (lo + hi)
-        if abs(sn - sk) <= 1e-7 * max(sn, 1e-300) or hi - lo <= 1e-9 * hi:
+        if abs(sn - sk) <= LINE_RTOL * max(sn, 1e-300) or hi - lo <= 1e-9 * hi:
             return sn
         sk = sn
     return sk
