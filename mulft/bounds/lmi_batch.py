@@ -19,7 +19,10 @@ from mulft.bounds.lmi_dense import CENTRE_TOL, TAU0_GAP, TAU_FACTOR, DenseLMI
 from mulft.bounds.lmi_ipm import GTOL_FACTOR, SLACK0, SLACK0_WARM
 from mulft.bounds.scalings import scaling_basis
 
-__all__ = ["dinkelbach_batch"]
+__all__ = ["dinkelbach_batch", "LOW_RANK_MIN_ROWS"]
+
+#: structures without repeated-scalar D blocks and at least this many rows use the low-rank form
+LOW_RANK_MIN_ROWS = 10
 
 
 def _chol_stack(S):
@@ -66,10 +69,45 @@ class _Batch:
         self.template = p0.family(0.0, None)[0]  # PSD-block parts of F_p (the rest is overwritten)
         Mh = np.swapaxes(Ms.conj(), 1, 2)
         self.Er = basis.Er
+        self.nz = basis.nz
+        low_rank = p0.N == basis.nw and basis.nw >= LOW_RANK_MIN_ROWS
+        self.entries = self._entries(basis) if low_rank else None
+        if self.entries is not None:
+            k = Ms.shape[0]
+            self.V = np.concatenate([np.broadcast_to(np.eye(basis.nw), (k, basis.nw, basis.nw)), Mh], axis=2)
+            e_p, e_a, e_b = self.entries[:3]
+            P = basis.nw + basis.nz
+            self.incidence = np.zeros((self.m, e_p.size))
+            self.incidence[e_p, np.arange(e_p.size)] = 1.0
+            pos, inv = np.unique(e_a * P + e_b, return_inverse=True)
+            to_pos = np.zeros((e_p.size, pos.size), complex)
+            to_pos[np.arange(e_p.size), inv] = 1.0
+            self.positions = (pos, to_pos)
         self.AD = Mh[:, None] @ basis.Ec[None] @ Ms[:, None]  # (k, nd, nw, nw)
         if self.ng:
             GM = basis.EG[None] @ Ms[:, None]
             self.AG = 1j * (GM - np.swapaxes(GM.conj(), 2, 3))
+
+    def _entries(self, basis):
+        """Non-zeros of ``Phi_p`` (``F_p = V Phi_p V^H``): parameter, row, column, constant value,
+        weight of lambda, and whether the value is an entry of ``T`` (the ``t`` parameter)."""
+        nw, nd, ng = basis.nw, basis.n_d, basis.n_g
+        rows = []
+        for p in range(nd):
+            for a, b in zip(*np.nonzero(basis.Er[p])):
+                rows.append((p, a, b, 0.0, basis.Er[p][a, b], False))
+            for a, b in zip(*np.nonzero(basis.Ec[p])):
+                rows.append((p, nw + a, nw + b, -basis.Ec[p][a, b], 0.0, False))
+        for q in range(ng):
+            for a, b in zip(*np.nonzero(basis.EG[q])):
+                rows.append((nd + q, a, nw + b, -1j * basis.EG[q][a, b], 0.0, False))
+                rows.append((nd + q, nw + b, a, 1j * np.conj(basis.EG[q][a, b]), 0.0, False))
+        pattern = np.any(basis.Er != 0, axis=0) | np.eye(nw, dtype=bool)
+        for a, b in zip(*np.nonzero(pattern)):
+            rows.append((nd + ng, a, b, 0.0, 0.0, True))
+        cols = list(zip(*rows))
+        return (np.array(cols[0], int), np.array(cols[1], int), np.array(cols[2], int),
+                np.array(cols[3], complex), np.array(cols[4], complex), np.array(cols[5], bool))
 
     def family(self, idx, lams, Tms):
         """Hermitian ``F_p`` of the matrices ``idx`` for their ``lambda`` and ``T``: (k, m, N, N)."""
@@ -111,30 +149,117 @@ def _line_min_stack(r, lin, hi):
     return out
 
 
+class _DenseModel:
+    """LMI terms from the dense family ``F_p`` (any structure)."""
+
+    def __init__(self, bt, idx, lams, Tms):
+        m, N = bt.m, bt.N
+        F = bt.family(idx, lams, Tms)  # (k, m, N, N)
+        k = F.shape[0]
+        self.m, self.N, self.F0 = m, N, bt.F0
+        self.Ff = F.reshape(k, m, N * N)
+        self.Fcat = np.ascontiguousarray(F.transpose(0, 2, 1, 3)).reshape(k, N, m * N)  # [F_1|..|F_m]
+
+    def compact(self, keep):
+        self.Ff, self.Fcat = self.Ff[keep], self.Fcat[keep]
+
+    def S(self, Z, sel=None):
+        Ff = self.Ff if sel is None else self.Ff[sel]
+        return (Z[:, None, :] @ Ff)[:, 0].reshape(-1, self.N, self.N) + self.F0
+
+    def newton(self, Li, LiH):
+        n, m, N = Li.shape[0], self.m, self.N
+        # W_p = Li F_p Li^H for all p: two stacked products of N x (m N) blocks, not m small ones
+        X = (Li @ self.Fcat).reshape(n, N, m, N).transpose(0, 2, 1, 3).reshape(n, m * N, N)
+        Wf = (X @ LiH).reshape(n, m, N * N)
+        g = -Wf[:, :, :: N + 1].real.sum(axis=2)
+        Wr = np.concatenate([Wf.real, Wf.imag], axis=2)
+        return g, Wr @ np.swapaxes(Wr, 1, 2), None
+
+    def C(self, dz, Li, LiH, aux, sel):
+        Ff = self.Ff if sel is None else self.Ff[sel]
+        return Li @ (dz[:, None, :] @ Ff)[:, 0].reshape(-1, self.N, self.N) @ LiH
+
+
+class _LowRankModel:
+    """LMI terms through ``F_p = V Phi_p V^H``, ``V = [I, M^H]``, sparse ``Phi_p`` (no PSD blocks).
+
+    The gradient and Hessian of ``-log det S`` are gathered from ``Z = V^H S^-1 V``:
+    ``tr(S^-1 F_p) = sum Phi_p[a, b] Z[b, a]`` and
+    ``tr(S^-1 F_p S^-1 F_q) = sum Phi_p[a, b] Phi_q[c, d] Z[b, c] Z[d, a]`` over the few non-zeros
+    of ``Phi_p`` and ``Phi_q`` (O(N^3 + E^2) per step for E non-zeros, not O(m N^3)).
+    """
+
+    def __init__(self, bt, idx, lams, Tms):
+        self.m, self.N = bt.m, bt.N
+        P = bt.nw + bt.nz
+        self.P = P
+        e_p, e_a, e_b, base, lamw, tw = bt.entries
+        k = idx.size
+        vals = np.repeat(base[None], k, axis=0) + lams[:, None] * lamw[None]
+        t_rows = np.nonzero(tw)[0]
+        vals[:, t_rows] = Tms[:, e_a[t_rows], e_b[t_rows]]
+        self.vals = vals
+        self.V = bt.V[idx]
+        self.e_p, self.e_a, self.e_b = e_p, e_a, e_b
+        self.inc = bt.incidence  # (m, E)
+        self.pos, self.to_pos = bt.positions  # distinct (row, col) of the entries, (E, U) map
+        self.g1 = np.ravel(e_b[:, None] * P + e_a[None, :])  # Z[b_e, a_f]
+        self.g2 = np.ravel(e_b[None, :] * P + e_a[:, None])  # Z[b_f, a_e]
+        self.g0 = e_b * P + e_a  # Z[b_e, a_e]
+
+    def compact(self, keep):
+        self.vals, self.V = self.vals[keep], self.V[keep]
+
+    def _phi(self, Z, vals):
+        out = np.zeros((Z.shape[0], self.P * self.P), complex)
+        out[:, self.pos] = (Z[:, self.e_p] * vals) @ self.to_pos
+        return out.reshape(-1, self.P, self.P)
+
+    def S(self, Z, sel=None):
+        V, vals = (self.V, self.vals) if sel is None else (self.V[sel], self.vals[sel])
+        return V @ self._phi(Z, vals) @ np.swapaxes(V.conj(), 1, 2)
+
+    def newton(self, Li, LiH):
+        U = Li @ self.V
+        Zm = np.swapaxes(U.conj(), 1, 2) @ U  # V^H S^-1 V
+        v = self.vals
+        n, E = v.shape
+        Zf = Zm.reshape(n, -1)
+        # the incidence map is real: take real parts first (real GEMMs; a real x complex matmul
+        # leaves BLAS)
+        g = -((v * np.take(Zf, self.g0, axis=1)).real @ self.inc.T)
+        He = ((v[:, :, None] * v[:, None, :]) * (np.take(Zf, self.g1, axis=1)
+                                                 * np.take(Zf, self.g2, axis=1)).reshape(n, E, E)).real
+        H = self.inc @ He @ self.inc.T
+        return g, 0.5 * (H + np.swapaxes(H, 1, 2)), U
+
+    def C(self, dz, Li, LiH, U, sel):
+        Us = U if sel is None else U[sel]
+        vals = self.vals if sel is None else self.vals[sel]
+        return Us @ self._phi(dz, vals) @ np.swapaxes(Us.conj(), 1, 2)
+
+
 def _barrier_batch(bt, idx, lams, Z0, gtols, Tms, max_newton=300):
     """Lockstep :meth:`DenseLMI.barrier_sdp` for the matrices ``idx``; returns (Z, n_newton, ok).
 
     The state is kept for the matrices still on their path only (compacted when some finish), so a
     Newton step costs stacked products over the live matrices, without index copies.
     """
-    m, N = bt.m, bt.N
-    F = bt.family(idx, lams, Tms)  # (k, m, N, N)
-    k = F.shape[0]
-    Ff = F.reshape(k, m, N * N)
-    Fcat = np.ascontiguousarray(F.transpose(0, 2, 1, 3)).reshape(k, N, m * N)  # [F_1 | ... | F_m]
-    B, BT, b0, F0, a = bt.B, bt.BT, bt.b0, bt.F0, bt.a
+    model = (_LowRankModel if bt.entries is not None else _DenseModel)(bt, idx, lams, Tms)
+    k = idx.size
+    B, BT, b0, a = bt.B, bt.BT, bt.b0, bt.a
     nl = b0.size
 
-    def factor(Z, Ffs):
-        S = (Z[:, None, :] @ Ffs)[:, 0].reshape(-1, N, N) + F0
-        L, ok = _chol_stack(S)
+    def factor(Z, sel=None):
+        L, ok = _chol_stack(model.S(Z, sel))
         s = Z @ BT + b0
         if nl:
             ok &= s.min(axis=1) > 0
         return L, s, ok
 
     Z = np.array(Z0, float)
-    L, s, ok0 = factor(Z, Ff)
+    L, s, ok0 = factor(Z)
     scale = np.maximum(np.abs(lams), 1e-3)
     tau = bt.nu / np.maximum(TAU0_GAP * scale, 1e-12)
     tau_f = bt.nu / (gtols * scale)
@@ -144,9 +269,10 @@ def _barrier_batch(bt, idx, lams, Z0, gtols, Tms, max_newton=300):
     inner = np.zeros(k, int)
 
     def keep_only(keep):
-        nonlocal ids, Z, L, s, tau, tau_f, nn, inner, Ff, Fcat
+        nonlocal ids, Z, L, s, tau, tau_f, nn, inner
         ids, Z, L, s, tau, tau_f = ids[keep], Z[keep], L[keep], s[keep], tau[keep], tau_f[keep]
-        nn, inner, Ff, Fcat = nn[keep], inner[keep], Ff[keep], Fcat[keep]
+        nn, inner = nn[keep], inner[keep]
+        model.compact(keep)
 
     if not ok0.all():
         keep_only(ok0)
@@ -155,12 +281,7 @@ def _barrier_batch(bt, idx, lams, Z0, gtols, Tms, max_newton=300):
         final = tau >= tau_f
         Li = np.linalg.inv(L)
         LiH = np.swapaxes(Li.conj(), 1, 2)
-        # W_p = Li F_p Li^H for all p: two stacked products of N x (m N) blocks, not m small ones
-        X = (Li @ Fcat).reshape(n, N, m, N).transpose(0, 2, 1, 3).reshape(n, m * N, N)
-        Wf = (X @ LiH).reshape(n, m, N * N)
-        g = -Wf[:, :, :: N + 1].real.sum(axis=2)
-        Wr = np.concatenate([Wf.real, Wf.imag], axis=2)
-        H = Wr @ np.swapaxes(Wr, 1, 2)
+        g, H, aux = model.newton(Li, LiH)
         if nl:
             q = 1.0 / s
             g -= q @ B
@@ -188,10 +309,8 @@ def _barrier_batch(bt, idx, lams, Z0, gtols, Tms, max_newton=300):
             full = bool(stepping.all())
             sj = np.nonzero(stepping)[0]
             dzs = dz if full else dz[sj]
-            Ffs = Ff if full else Ff[sj]
             Lis, LiHs, ss = (Li, LiH, s) if full else (Li[sj], LiH[sj], s[sj])
-            dS = (dzs[:, None, :] @ Ffs)[:, 0].reshape(-1, N, N)
-            C = Lis @ dS @ LiHs
+            C = model.C(dzs, Lis, LiHs, aux, None if full else sj)
             w = np.linalg.eigvalsh(0.5 * (C + np.swapaxes(C.conj(), 1, 2)))
             r = np.concatenate([w, (dzs @ BT) / ss], axis=1) if nl else w
             lin = tau[sj] * dzs[:, -1]
@@ -211,7 +330,7 @@ def _barrier_batch(bt, idx, lams, Z0, gtols, Tms, max_newton=300):
             todo = np.arange(sj.size)
             while todo.size:
                 zt = Z[sj[todo]] + step[todo, None] * dzs[todo]
-                Lt, st, okt = factor(zt, Ffs[todo])
+                Lt, st, okt = factor(zt, sj[todo])
                 good = sj[todo[okt]]
                 Z[good], L[good], s[good] = zt[okt], Lt[okt], st[okt]
                 fail = todo[~okt]

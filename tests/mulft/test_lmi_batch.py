@@ -106,3 +106,13 @@ def test_sweep_with_lower_bounds_reuses_the_batched_certificate():
     ms = plant_freqresp(*sys_[:4], omega)
     single = np.array([mu(m, sys_[4], lower=False).upper for m in ms])
     assert np.all(sw.upper <= single * (1 + 1e-10))
+
+
+def test_low_rank_batch_form_matches_single():
+    # 10 rows and no repeated-scalar D block: the batch uses the V Phi V^H (low-rank) form
+    st = BlockStructure([RealScalar(f"r{i}") for i in range(4)] + [ComplexScalar(f"c{i}") for i in range(4)]
+                        + [ComplexFull("f", 2, 1)])
+    Ms = _ms(st, 2, 21)
+    for M, r in zip(Ms, dg_upper_batch(Ms, st)):
+        assert abs(r["beta"] / upper_bound_stages(M, st)["beta"] - 1) < 1e-10
+        assert verify_upper(M, st, (r["D_r"], r["D_c"]), r["G"], r["beta"])
