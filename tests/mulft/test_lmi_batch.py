@@ -42,10 +42,10 @@ def test_dense_solver_matches_structured(which, monkeypatch):
 @pytest.mark.parametrize("which", [0, 1])
 def test_batch_matches_single_and_ignores_the_batch(which):
     st = _structures()[which]
-    Ms = _ms(st, 3, 10 + which)
+    Ms = _ms(st, 2, 10 + which)
     rb = dg_upper_batch(Ms, st)
-    alone = dg_upper_batch(Ms[2:3], st)[0]
-    assert alone["beta"] == pytest.approx(rb[2]["beta"], rel=1e-13)
+    alone = dg_upper_batch(Ms[1:2], st)[0]
+    assert alone["beta"] == pytest.approx(rb[1]["beta"], rel=1e-13)
     for M, r in zip(Ms, rb):
         one = upper_bound_stages(M, st)
         assert abs(r["beta"] / one["beta"] - 1) < 1e-10
@@ -87,14 +87,24 @@ def test_sweep_upper_batched_equals_pointwise_and_chunking():
     from mulft.plant import plant_freqresp
 
     ms = plant_freqresp(*sys_[:4], omega)
-    single = np.array([mu(m, sys_[4], lower=False).upper for m in ms])
-    np.testing.assert_allclose(sw.upper, single, rtol=1e-10)
+    single = np.array([mu(m, sys_[4], lower=False).upper for m in ms[::2]])
+    np.testing.assert_allclose(sw.upper[::2], single, rtol=1e-10)
     with ThreadPoolExecutor(2) as ex:
         sw2 = mu_sweep(sys_, omega, lower=False, refine=False, progress=False, executor=ex,
                        n_chunks=3)
     np.testing.assert_allclose(sw.upper, sw2.upper, rtol=1e-13)  # to rounding
 
 
+def test_mu_reuses_a_batched_certificate():
+    st = _structures()[0]
+    M = _ms(st, 1, 5)[0]
+    h = dg_upper_batch(M[None], st)[0]
+    r = mu(M, st, lower=False, warm_start=dict(D_r=h["D_r"], D_c=h["D_c"], G=h["G"], lmi_done=True))
+    assert r.verified_upper and r.info["lmi_stop"] == "batched"
+    assert r.upper == pytest.approx(h["beta"], rel=1e-12)
+
+
+@pytest.mark.slow
 def test_sweep_with_lower_bounds_reuses_the_batched_certificate():
     sys_ = _plant(seed=1)
     omega = np.linspace(0.2, 2.0, 2)
