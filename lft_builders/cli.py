@@ -13,9 +13,12 @@ Subcommands (every one takes ``--json`` for machine-readable output)::
     mulft envelope FILE.toml --out DIR            # flight-envelope flutter clearance per mass case
     mulft demo                                    # the typical-section demo
 
-Errors (unknown case, bad study file, missing file, bad values) print one line naming the problem
-on stderr and exit with code 2. Progress bars (tqdm, optional) show on long loops unless
-``--quiet`` is given or stdout is not a terminal.
+Errors (unknown case, bad study file, missing file, bad values, unusable ``--out``) print one line
+naming the problem on stderr and exit with code 2 before anything is computed; a failed
+computation exits with 3, a study whose own checks fail with 1, Ctrl-C with 130
+(:mod:`lft_builders.cli_errors`). Report folders are written whole, with a checksummed
+``manifest.json`` (:mod:`lft_builders.study.output`). Progress bars (tqdm, optional) show on long
+loops unless ``--quiet`` is given or stdout is not a terminal.
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ import sys
 import numpy as np
 
 import mulft
+from lft_builders.cli_errors import EXIT_BAD_INPUT, EXIT_CODES_HELP, computing, emit_then_write, exit_code
 from lft_builders.cli_model import parse_uncertain
 from mulft.serialize import json_tree
 
@@ -172,7 +176,8 @@ def _cmd_flutter(args) -> int:
         "unstable_at_start": [res.mode_names[i] for i in res.unstable_at_start],
         "reference": case.reference,
     }
-    lines = [f"mulft flutter: {case.title}", f"  {args.method} method, {sweep}"]
+    payload["aero_source"] = case.table.source  # the aerodynamics actually used
+    lines = [f"mulft flutter: {case.title}", f"  {args.method} method, {sweep}", f"  aerodynamics: {case.table.source}"]
     if not pts and not dv:
         lines.append("  no flutter or divergence point in the sweep")
     if pts or dv:
@@ -322,6 +327,8 @@ def _cmd_margin(args) -> int:
 
 
 def _cmd_study(args) -> int:
+    from lft_builders.cli_errors import EXIT_CHECKS_FAILED
+    from lft_builders.study.output import check_destination
     from lft_builders.study.report import write_report
     from lft_builders.study.runner import run_study
     from lft_builders.study.spec import load_study, load_toml
@@ -333,28 +340,29 @@ def _cmd_study(args) -> int:
         return run_gust_study_cli(data, args)
     if args.out is None:
         raise ValueError("--out DIR is required for this study")
+    check_destination(args.out, force=args.force)  # before computing
     if data.get("study", {}).get("case") == "transonic-wing":  # k-method / mu-k study on tabulated aero
-        from lft_builders.transonic.study import run_transonic_study, summary
-        rep = run_transonic_study(data, args.out)
-        _emit(rep, summary(rep) + f"\n\nreport written to {rep['files']['report']}", args.json)
+        from lft_builders.transonic.study import run_transonic_study, summary, write_transonic_report
+
+        with computing("transonic study"):
+            rep = run_transonic_study(data, None)
+        emit_then_write(lambda: write_transonic_report(rep, args.out, force=args.force), rep, summary(rep),
+                        _emit, args.json)
         return 0
     spec = load_study(args.file)  # validated before any computation
-    res = run_study(spec, progress=_progress_enabled(args))
-    files = write_report(res, args.out)
+    with computing("study"):
+        res = run_study(spec, progress=_progress_enabled(args))
     payload = {
-        "report": files,
+        "report": None,
         "table3": res.table3,
         "checks": res.checks(),
         "ok": res.ok,
         "timings_s": res.timings_s,
         "fuel_sweep": None if res.fuel_sweep is None else res.fuel_sweep.to_dict(),
     }
-    text = (
-        res.summary() + f"\n\nreport written to {files['report']} ({len(files['csv'])} CSV, "
-        f"{len(files['png'])} PNG)"
-    )
-    _emit(payload, text, args.json)
-    return 0
+    emit_then_write(lambda: write_report(res, args.out, force=args.force), payload, res.summary(), _emit,
+                    args.json)
+    return 0 if res.ok else EXIT_CHECKS_FAILED
 
 
 def _cmd_optimise(args) -> int:
@@ -381,6 +389,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="mulft",
         description="Robust flutter analysis: mu on LFT models, aeroelastic LFT builders.",
+        epilog=EXIT_CODES_HELP,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--version", action="version", version=f"mulft {mulft.__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
@@ -395,6 +405,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.set_defaults(func=_cmd_cases)
 
     from lft_builders.cli_model import add_model_arguments
+    from lft_builders.study.output import add_force_argument
 
     f = sub.add_parser("flutter", help="classical flutter points (p, p-k or k method) of a case")
     f.add_argument("case", nargs="?", help="embedded case (see 'mulft cases'), or your model's --op4 ...")
@@ -414,7 +425,8 @@ def build_parser() -> argparse.ArgumentParser:
     m = sub.add_parser("margin", help="exact nominal and robust flutter margins from an LFT")
     m.add_argument("case", nargs="?", help="embedded case, or your model's --op4 ...")
     m.add_argument("--param", choices=("q", "mach"), default="mach", help="flight parameter of the LFT")
-    m.add_argument("--uncertain", help="e.g. mass=5,damping=0.03,stiffness=10 (heavy-store: fuel=200)")
+    m.add_argument("--uncertain", action="append",
+                   help="e.g. mass=5,damping=0.03,stiffness=10 (heavy-store: fuel=200); may be repeated")
     m.add_argument("--mach", type=float, help="aerodynamic Mach of a q margin")
     m.add_argument("--altitude", type=float, help="ISA altitude [m]")
     m.add_argument("--fuel", type=float, help="heavy-store: fuel per tank [lb]")
@@ -424,15 +436,19 @@ def build_parser() -> argparse.ArgumentParser:
     common(m)
     m.set_defaults(func=_cmd_margin)
 
-    s = sub.add_parser("study", help="run a study file: report.json, CSV tables, PNG plots")
+    s = sub.add_parser("study", help="run a study file: report.json, CSV tables, PNG plots",
+                       epilog=EXIT_CODES_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
     s.add_argument("file", help="study file (TOML), e.g. examples/heavy_store.toml")
     s.add_argument("--out", help="output directory (gust studies: default <file>_report)")
+    add_force_argument(s)
     common(s)
     s.set_defaults(func=_cmd_study)
 
-    o = sub.add_parser("optimise", help="flutter-constrained design optimisation: front, chosen design")
+    o = sub.add_parser("optimise", help="flutter-constrained design optimisation: front, chosen design",
+                       epilog=EXIT_CODES_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
     o.add_argument("file", help="optimisation file (TOML), e.g. examples/hale_flutter.toml")
     o.add_argument("--out", required=True, help="output directory")
+    add_force_argument(o)
     common(o)
     o.set_defaults(func=_cmd_optimise)
 
@@ -456,21 +472,30 @@ def main(argv: list[str] | None = None) -> int:
     Returns
     -------
     int
-        Exit status: 0 on success, 2 on a bad input (the error is printed to stderr).
+        Exit status (:mod:`lft_builders.cli_errors`): 0 success, 1 the run's own checks failed,
+        2 bad input or usage (also: no command), 3 the computation failed, 130 interrupted; the
+        error is printed to stderr in one line.
     """
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
-        return 0
+        print("mulft: error: no command given", file=sys.stderr)
+        return EXIT_BAD_INPUT
     try:
         return int(args.func(args) or 0)
-    except (ValueError, KeyError, TypeError, FileNotFoundError, ImportError, OSError) as exc:
+    except KeyboardInterrupt as exc:
+        print(f"mulft {args.command}: interrupted", file=sys.stderr)
+        return exit_code(exc)
+    except Exception as exc:
         if getattr(args, "traceback", False):
             raise
+        code = exit_code(exc)
         msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)
-        print(f"mulft {args.command}: error: {msg}", file=sys.stderr)
-        return 2
+        kind = "error" if code == EXIT_BAD_INPUT else "computation failed"
+        hint = "" if code == EXIT_BAD_INPUT else " (rerun with --traceback for the details)"
+        print(f"mulft {args.command}: {kind}: {msg}{hint}", file=sys.stderr)
+        return code
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -28,8 +28,9 @@ def parse_uncertain(text: str | None) -> dict:
 
     Parameters
     ----------
-    text : str or None
-        Comma-separated ``name=value`` items (None or empty: no uncertainty).
+    text : str, list of str, or None
+        Comma-separated ``name=value`` items (None or empty: no uncertainty); a list (the option
+        given several times) is read as one string. A parameter named twice is an error.
 
     Returns
     -------
@@ -43,6 +44,8 @@ def parse_uncertain(text: str | None) -> dict:
     {'mass': 5.0, 'damping': (0.0, 0.03), 'stiffness': 10.0}
     """
     out = {}
+    if isinstance(text, (list, tuple)):
+        text = ",".join(t for t in text if t)
     if not text:
         return out
     for item in text.split(","):
@@ -54,6 +57,8 @@ def parse_uncertain(text: str | None) -> dict:
         name, val = (s.strip() for s in item.split("=", 1))
         if name not in ("mass", "damping", "stiffness", "fuel"):
             raise ValueError(f"--uncertain: unknown parameter {name!r} (mass, damping, stiffness, fuel)")
+        if name in out:
+            raise ValueError(f"--uncertain: {name} given twice; give each parameter once")
         try:
             if name == "damping":
                 parts = [float(v) for v in val.split(":")]

@@ -73,23 +73,58 @@ __all__ = [
     "dlm_pressures",
     "dlm_generalised_forces",
     "dlm_gaf_table",
+    "dlm_unavailable",
+    "AeroFallbackWarning",
 ]
 
 
+class AeroFallbackWarning(UserWarning):
+    """Another aerodynamic method than the one asked for is used (e.g. strip theory for
+    ``aero = "auto"`` when the doublet lattice cannot run); the results differ."""
+
 
 def _import_panelaero():
-    """Import panelaero's VLM and DLM lazily, without keeping its global ``np.seterr`` change."""
+    """Import panelaero's VLM and DLM lazily, without keeping its global ``np.seterr`` change.
+
+    Not installed: an ImportError saying how to install it; installed but broken (a missing
+    dependency, an incompatible numpy, ...): an ImportError carrying the real error.
+    """
     old = np.geterr()
     try:
         from panelaero import DLM, VLM
-    except ImportError as exc:  # pragma: no cover - depends on the environment
-        raise ImportError(
-            "the doublet-lattice GAF source needs the optional package 'panelaero' "
-            "(install it with: pip install 'mulft[dlm]')"
-        ) from exc
+    except ModuleNotFoundError as exc:
+        if exc.name == "panelaero":
+            raise ImportError(
+                "the doublet-lattice GAF source needs the optional package 'panelaero' "
+                "(install it with: pip install 'mulft[dlm]')"
+            ) from exc
+        raise ImportError(f"panelaero is installed but does not import: {type(exc).__name__}: {exc}") from exc
+    except Exception as exc:  # ImportError of a broken install, or any error raised at its import
+        raise ImportError(f"panelaero is installed but does not import: {type(exc).__name__}: {exc}") from exc
     finally:
         np.seterr(**old)  # panelaero.DLM calls np.seterr(all='ignore') at import
     return VLM, DLM
+
+
+def dlm_unavailable() -> str | None:
+    """Why the doublet lattice cannot run here, or None when it can (panelaero imports).
+
+    Returns
+    -------
+    str or None
+        None, or the reason: panelaero not installed (with the install command) or the real error
+        of a broken install.
+
+    Examples
+    --------
+    >>> dlm_unavailable() is None or "panelaero" in dlm_unavailable()
+    True
+    """
+    try:
+        _import_panelaero()
+    except ImportError as exc:
+        return str(exc)
+    return None
 
 
 # --------------------------------------------------------------------------------------- solving

@@ -30,6 +30,10 @@ class CaseEntry:
         Values of the ``aero`` build option (empty: no choice).
     fixed_density : bool
         The case fixes its own flight condition (a user model): studies use it unless asked otherwise.
+    mach_range : tuple of float, optional
+        ``(lowest, highest)`` Mach number of the case's aerodynamic table, known without building it
+        (a study file's Mach keys are checked against it before any computation); None: unknown
+        until the model is built.
     """
 
     name: str
@@ -40,6 +44,7 @@ class CaseEntry:
     fuel: object = None
     aero_choices: tuple = ()
     fixed_density: bool = False
+    mach_range: tuple | None = None
 
     @property
     def has_fuel(self) -> bool:

@@ -144,7 +144,8 @@ class CaseModel:
         """
         if not self.has_fuel:
             raise ValueError(f"case {self.name!r} has no fuel state")
-        opts = {**self.options, **options, "fuel_lb_per_tank": fuel_lb_per_tank}
+        kept = {k: v for k, v in self.options.items() if k not in ("aero_requested", "aero_fallback")}  # records
+        opts = {**kept, **options, "fuel_lb_per_tank": fuel_lb_per_tank}
         return load_case(self.name, **opts)
 
     def fuel_mass_sensitivity(self, segment: str | None = None) -> np.ndarray:
@@ -319,12 +320,13 @@ def _bah(**opts) -> CaseModel:
 def _heavy_store(fuel_lb_per_tank=None, aero: str = "auto", **opts) -> CaseModel:
     from lft_builders.cases.heavy_store.fuel import NOMINAL_FUEL_LB
     from lft_builders.cases.heavy_store.model import heavy_store_wing
-    from lft_builders.cases.heavy_store.aero import heavy_store_gaf
+    from lft_builders.cases.heavy_store.aero import heavy_store_gaf, resolve_aero_source
 
     _no_options("heavy-store", opts)
     fuel = NOMINAL_FUEL_LB if fuel_lb_per_tank is None else fuel_lb_per_tank
+    used, fallback = resolve_aero_source(aero)  # warns when "auto" falls back to strip theory
     m = heavy_store_wing(fuel)
-    tab = heavy_store_gaf(m, aero=aero)
+    tab = heavy_store_gaf(m, aero=used)
     ref = {
         "source": "\"Flutter Analysis for the F-16A/B in Heavy Store Configuration\" (the surrogate is tuned "
                   "to its published numbers; it is not the F-16)",
@@ -345,7 +347,7 @@ def _heavy_store(fuel_lb_per_tank=None, aero: str = "auto", **opts) -> CaseModel
         None,
         ref,
         {"n_lags": 2},
-        {"fuel_lb_per_tank": float(m.fuel.fuel_lb), "aero": aero},
+        {"fuel_lb_per_tank": float(m.fuel.fuel_lb), "aero": used, "aero_requested": aero, "aero_fallback": fallback},
         m,
     )
 
@@ -417,21 +419,23 @@ class _LazyFuel:
 _ENTRIES = (
     CaseEntry("typical-section", _typical_section,
               "Hodges-Pierce typical section, Jones C(k), sea level (textbook U_f = 108.5 m/s)",
-              aliases=("typical_section", "ts")),
+              aliases=("typical_section", "ts"), mach_range=(0.1, 0.6)),
     CaseEntry("goland", _goland, "Goland wing, 4 modes, strip theory, sea level (137 m/s, 70.7 rad/s)",
-              aliases=("goland_wing",)),
-    CaseEntry("bah", _bah, "BAH wing, NASTRAN OP4 at Mach 0.2 (NASTRAN PK: 394 m/s, 3.18 Hz)"),
+              aliases=("goland_wing",), mach_range=(0.2, 0.7)),
+    CaseEntry("bah", _bah, "BAH wing, NASTRAN OP4 at Mach 0.2 (NASTRAN PK: 394 m/s, 3.18 Hz)", mach_range=(0.2, 0.2)),
     CaseEntry("heavy-store", _heavy_store,
               "open surrogate of the F-16A/B heavy-store wing (published Fig. 9, Table 3), DLM Mach 0.4-0.9",
               ("fuel_lb_per_tank", "aero"), ("heavy_store",), _LazyFuel(_heavy_store_fuel),
-              ("auto", "dlm", "strip")),
-    CaseEntry("launcher", _launcher, "open launcher surrogate, piston theory, Mach 2.15 (gust studies)"),
+              ("auto", "dlm", "strip"), mach_range=(0.4, 0.9)),
+    CaseEntry("launcher", _launcher, "open launcher surrogate, piston theory, Mach 2.15 (gust studies)",
+              mach_range=(2.15, 2.15)),
     CaseEntry("flying-wing", _flying_wing,
               "open free-free flying-wing surrogate (not the DLR-F19) with body-freedom flutter, mass cases M1-M5",
-              ("mass_case", "boundary", "aero", "n_elastic"), ("flying_wing",), aero_choices=("strip", "dlm")),
+              ("mass_case", "boundary", "aero", "n_elastic"), ("flying_wing",), aero_choices=("strip", "dlm"),
+              mach_range=(0.0, 0.9)),
     CaseEntry("transonic-wing", _transonic_wing,
               "Eastep-Olsen heavy rectangular wing, Table 1 transonic coefficients at Mach 0.85/0.875 (k <= 0.2)",
-              ("frequencies", "interpretation")),
+              ("frequencies", "interpretation"), mach_range=(0.85, 0.875)),
 )
 _CASES = {e.name: e for e in _ENTRIES}
 _ALIASES = {a: e.name for e in _ENTRIES for a in e.aliases}

@@ -25,16 +25,20 @@ def run_cli(args, emit) -> int:
     Returns
     -------
     int
-        0 when every check passed, 1 otherwise.
+        0 when every check passed, 1 otherwise (:mod:`lft_builders.cli_errors`).
     """
+    from lft_builders.cli_errors import EXIT_CHECKS_FAILED, computing, emit_then_write
     from lft_builders.design.spec import load_optimisation
     from lft_builders.design.study import run_optimisation, write_optimisation_report
+    from lft_builders.study.output import check_destination
 
     spec = load_optimisation(args.file)
-    res = run_optimisation(spec, progress=not getattr(args, "quiet", False) and not args.json)
-    files = write_optimisation_report(res, spec, args.out)
-    payload = {"report": files, "table": res.table, "checks": res.checks, "ok": res.ok,
+    force = getattr(args, "force", False)
+    check_destination(args.out, force=force)  # before computing
+    with computing("optimisation"):
+        res = run_optimisation(spec, progress=not getattr(args, "quiet", False) and not args.json)
+    payload = {"report": None, "table": res.table, "checks": res.checks, "ok": res.ok,
                "timings_s": res.timings_s}
-    text = res.summary() + f"\n\nreport written to {files['report']} ({len(files['png'])} PNG)"
-    emit(payload, text, args.json)
-    return 0 if res.ok else 1
+    emit_then_write(lambda: write_optimisation_report(res, spec, args.out, force=force), payload,
+                    res.summary(), emit, args.json)
+    return 0 if res.ok else EXIT_CHECKS_FAILED

@@ -211,27 +211,38 @@ def _csv(path, evals, names):
                        f"{e.flutter_speed_mps:.10g}", int(e.feasible)])
 
 
-def write_optimisation_report(res: OptimisationResult, spec, out_dir) -> dict:
-    """Write the JSON report, CSV tables and the two figures into ``out_dir``.
+def write_optimisation_report(res: OptimisationResult, spec, out_dir, *, force: bool = False) -> dict:
+    """Write the JSON report, CSV tables and the two figures into ``out_dir``, atomically.
 
     Parameters
     ----------
     res : OptimisationResult
+        The optimisation result.
     spec : OptimisationSpec
+        The study it answers.
     out_dir : str or Path
+        Output folder, written whole with a manifest (:func:`lft_builders.study.output.staged_report`).
+    force : bool
+        Replace a non-empty folder that is not a previous mulft report.
 
     Returns
     -------
     dict
         Paths written (``report``, ``csv``, ``png``).
     """
+    from lft_builders.study.output import staged_report
+
+    with staged_report(out_dir, kind="optimisation", force=force) as stage:
+        files = stage.final(_write_files(res, spec, stage.dir))
+    return files
+
+
+def _write_files(res, spec, out: Path) -> dict:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     names = spec.design.names
     payload = {"source": spec.source, "design": spec.design.to_dict(), "variables": names,
                "speed_required_mps": spec.problem.v_req, **res.to_dict()}

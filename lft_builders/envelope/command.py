@@ -47,7 +47,12 @@ def add_parser(subparsers):
 
     e = subparsers.add_parser("envelope", help="flight-envelope flutter clearance (BFF-aware), per mass case")
     e.add_argument("file", help="envelope file (TOML), e.g. examples/flying_wing_envelope.toml")
+    from lft_builders.cli_errors import EXIT_CODES_HELP
+    from lft_builders.study.output import add_force_argument
+
+    e.epilog, e.formatter_class = EXIT_CODES_HELP, argparse.RawDescriptionHelpFormatter
     e.add_argument("--out", help="output directory (report.json, margins.csv, table.csv, clearance.png)")
+    add_force_argument(e)
     e.add_argument("--json", action="store_true", help="machine-readable output")
     e.add_argument("--quiet", action="store_true", help="no progress output")
     e.add_argument("--traceback", action="store_true", help=argparse.SUPPRESS)
@@ -79,6 +84,8 @@ def load_envelope_study(path) -> dict:
             data = tomllib.load(fh)
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{path}: not valid TOML: {exc}") from None
+    except UnicodeDecodeError as exc:  # a binary file, or text not in UTF-8
+        raise ValueError(f"{path}: not a TOML text file (not UTF-8 at byte {exc.start})") from None
     _check_keys(data, _TOP, str(path))
     for key in ("case", "envelope"):
         if key not in data:
@@ -159,13 +166,19 @@ def run_envelope_study(data: dict, progress=None):
     return ClearanceReport(env, cases), timing
 
 
-def _write(report, timing, out: Path, title: str):
+def _write(report, timing, out_dir, title: str, force: bool = False):
+    from lft_builders.study.output import staged_report
+
+    with staged_report(out_dir, kind="envelope", force=force) as stage:
+        _write_files(report, timing, stage.dir, title)
+
+
+def _write_files(report, timing, out: Path, title: str):
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    out.mkdir(parents=True, exist_ok=True)
     payload = {"title": title, **report.to_dict(), "time_s": timing}
     (out / "report.json").write_text(json.dumps(_clean(payload), indent=1, default=_default))
     report.write_csv(out / "margins.csv")
@@ -211,18 +224,29 @@ def run(args) -> int:
     """
     import sys
 
+    from lft_builders.study.output import check_destination
+
     data = load_envelope_study(args.file)
-    say = None if (args.quiet or args.json) else (lambda s: print(s, file=sys.stderr))
-    report, timing = run_envelope_study(data, progress=say)
-    title = data.get("title", Path(args.file).stem)
+    force = getattr(args, "force", False)
     if args.out:
-        _write(report, timing, Path(args.out), title)
+        check_destination(args.out, force=force)  # before computing
+    say = None if (args.quiet or args.json) else (lambda s: print(s, file=sys.stderr))
+    report, timing = run_envelope_study(data, progress=say)  # validates the tables as it goes: bad input -> 2
+    title = data.get("title", Path(args.file).stem)
     if args.json:
         print(json.dumps(_clean({"title": title, **report.to_dict(), "time_s": timing}), indent=1,
                          default=_default))
     else:
         print(title)
         print(report.text())
-        if args.out:
-            print(f"report written to {args.out} (report.json, margins.csv, table.csv, clearance.png)")
+    if args.out:
+        from lft_builders.cli_errors import ComputationError
+
+        try:
+            _write(report, timing, args.out, title, force)
+        except Exception as exc:  # the summary is already printed
+            raise ComputationError(f"writing the report failed: {type(exc).__name__}: {exc}") from exc
+        if not args.json:
+            print(f"report written to {args.out} (report.json, margins.csv, table.csv, clearance.png, "
+                  "manifest.json)")
     return 0

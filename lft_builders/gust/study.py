@@ -207,15 +207,33 @@ class GustStudyResult:
                   + ", ".join(f"{k} = {v:.5g}" for k, v in wm.worst_values.items())]
         return "\n".join(lines)
 
-    def write(self, out_dir) -> dict:
-        """report.json and PNG plots in ``out_dir``; returns the file names."""
+    def write(self, out_dir, *, force: bool = False) -> dict:
+        """report.json and PNG plots in ``out_dir``, written whole with a manifest.
+
+        Parameters
+        ----------
+        out_dir : str or Path
+            Output folder (:func:`lft_builders.study.output.staged_report`).
+        force : bool
+            Replace a non-empty folder that is not a previous mulft report.
+
+        Returns
+        -------
+        dict
+            ``report`` (path of report.json) and ``png`` (list of paths), as after the swap.
+        """
+        from lft_builders.study.output import staged_report
+
+        with staged_report(out_dir, kind="gust", force=force) as stage:
+            files = stage.final(self._write_files(stage.dir))
+        return files
+
+    def _write_files(self, out: Path) -> dict:
         import matplotlib
 
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
         files = {"report": str(out / "report.json"), "png": []}
         with open(files["report"], "w") as fh:
             json.dump(json_tree(self.to_dict()), fh, indent=1)
@@ -319,11 +337,22 @@ def run_gust_study_cli(data: dict, args) -> int:
 
     The report goes to ``--out`` or to ``<file stem>_report`` in the working directory.
     """
+    from lft_builders.cli_errors import computing, emit_then_write
+    from lft_builders.study.output import check_destination
+
     out = args.out or Path(args.file).stem + "_report"  # in the working directory
-    res = run_gust_study(data, out)
-    if getattr(args, "json", False):
-        print(json.dumps(json_tree({"report": res.files, **res.to_dict()}), indent=1))
-    else:
-        print(res.summary() + f"\n\nreport written to {res.files['report']} "
-              f"({len(res.files['png'])} PNG)")
+    force = getattr(args, "force", False)
+    parse_gust_study(data)  # bad input: exit 2 before the folder check and the computation
+    check_destination(out, force=force)
+    with computing("gust study"):
+        res = run_gust_study(data)
+
+    def emit(payload, text, as_json):
+        print(json.dumps(json_tree(payload), indent=1) if as_json else text)
+
+    def write():
+        res.files = res.write(out, force=force)
+        return res.files
+
+    emit_then_write(write, {"report": None, **res.to_dict()}, res.summary(), emit, getattr(args, "json", False))
     return 0

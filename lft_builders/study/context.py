@@ -55,6 +55,7 @@ class StudyContext:
         user = getattr(spec, "user_model", None)  # a user model ([model] source = ...) is its own entry
         self.entry = case_entry(spec.case) if user is None else user.case_entry()
         self._cases = {}
+        self.aero = None  # {"requested", "used", "source", "fallback"} once a case with an aero choice is built
 
     def condition(self, altitude_m=None) -> FlightCondition:
         """Condition (zero airspeed) at ``altitude_m`` [m] (default: the study's altitude).
@@ -104,8 +105,13 @@ class StudyContext:
         """
         key = None if fuel_lb is None else float(fuel_lb)
         if key not in self._cases:
-            opts = {"fuel_lb_per_tank": key, "aero": self.spec.aero} if self.entry.has_fuel else {}
+            aero = self.aero["used"] if self.aero else self.spec.aero  # resolved (and warned about) once
+            opts = {"fuel_lb_per_tank": key, "aero": aero} if self.entry.has_fuel else {}
             c = self.entry.build(**opts)
+            if self.aero is None and "aero" in c.options:
+                self.aero = {"requested": c.options.get("aero_requested", c.options["aero"]),
+                             "used": c.options["aero"], "source": c.table.source,
+                             "fallback": c.options.get("aero_fallback")}
             if self.spec.n_lags is not None:
                 c.rfa_options = {k: v for k, v in c.rfa_options.items() if k != "betas"}
                 c.rfa_options["n_lags"] = self.spec.n_lags

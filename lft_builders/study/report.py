@@ -9,8 +9,9 @@
 * ``vg_vf.png`` (p-k Mach sweep at the nominal state), ``mu_critical.png`` (mu vs frequency at the
   critical Mach), ``fig9_flutter_mach_vs_fuel.png``, ``table3.png``.
 
-Plots use matplotlib's Agg back end (no display needed). A part the study did not compute is
-skipped (no empty files).
+and ``manifest.json`` (every file's SHA-256), written last; the folder is staged beside ``out_dir`` and
+swapped in whole (:mod:`lft_builders.study.output`). Plots use matplotlib's Agg back end (no
+display needed). A part the study did not compute is skipped (no empty files).
 """
 
 from __future__ import annotations
@@ -136,7 +137,10 @@ def summary_text(result) -> str:
     str
     """
     s = result.spec
-    out = [f"mulft study: {s.title}", f"case {s.case}, altitude {s.altitude_m:g} m", ""]
+    aero = getattr(result, "aero", None)
+    used = "" if not aero else f", aerodynamics {aero['used']} ({aero['source']})" + (
+        f" -- NOT the requested {aero['requested']!r}: see the note below" if aero["fallback"] else "")
+    out = [f"mulft study: {s.title}", f"case {s.case}, altitude {s.altitude_m:g} m{used}", ""]
     nm = result.nominal
     if nm is not None:
         out.append(f"Nominal comparison ({nm.state}) -- published Table 1 style")
@@ -258,29 +262,42 @@ def _table3_png(path, table3):
     plt.close(fig)
 
 
-def write_report(result, out_dir) -> dict:
-    """Write ``report.json``, CSV tables and PNG plots of a study into ``out_dir`` (created).
+def write_report(result, out_dir, *, force: bool = False) -> dict:
+    """Write ``report.json``, CSV tables and PNG plots of a study into ``out_dir``, atomically.
+
+    The folder is written whole through :func:`lft_builders.study.output.staged_report` (staged
+    beside it, ``manifest.json`` last, then swapped in): an error or interrupt leaves a previous
+    report untouched, and files of an earlier run never survive next to the new ones.
 
     Parameters
     ----------
     result : StudyResult
         The study result to write.
     out_dir : str or path-like
-        Output folder (created with its parents if missing; files in it are overwritten).
+        Output folder (created with its parents if missing; a previous mulft report in it is
+        replaced whole).
+    force : bool
+        Also replace a non-empty folder that is not a previous mulft report.
 
     Returns
     -------
     dict
-        ``{"report": path, "csv": [...], "png": [...]}`` of the files written.
+        ``{"report": path, "csv": [...], "png": [...]}`` of the files written (final paths).
     """
+    from lft_builders.study.output import staged_report
+
+    data = result.to_dict()  # before touching the disk: a serialisation error writes nothing
+    with staged_report(out_dir, kind="study", force=force) as stage:
+        files = stage.final(_write_files(result, data, stage.dir))
+    return files
+
+
+def _write_files(result, data, out: Path) -> dict:
     import matplotlib
 
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    data = result.to_dict()
     rp = out / "report.json"
     rp.write_text(json.dumps(data, indent=2))
     csvs, pngs = [], []

@@ -255,6 +255,7 @@ class StudyResult:
     timings_s: dict = field(default_factory=dict)
     user_model: object = None
     notes: list = field(default_factory=list)
+    aero: dict | None = None
 
     @property
     def table3(self) -> list[dict]:
@@ -271,6 +272,7 @@ class StudyResult:
         return {
             "mulft_version": mulft.__version__,
             "study": self.spec.to_dict(),
+            "aero": self.aero,  # the aerodynamic method actually used (the study's "aero" is the request)
             "nominal": None if self.nominal is None else self.nominal.to_dict(),
             "robust": None if self.robust is None else [r.to_dict() for r in self.robust],
             "table3": self.table3,
@@ -373,12 +375,30 @@ def run_study(
         return _run_study(spec, parts, progress, lft)
 
 
+def _check_table_machs(spec, case):
+    """The study's Mach numbers against the built model's table (a user model's range is known only now)."""
+    from pathlib import Path
+
+    from lft_builders.study.values import StudyFileError, machs_within
+
+    tm = case.table.mach
+    if not case.table.has_mach:
+        return
+    try:
+        machs_within(spec.mach_values(), float(tm[0]), float(tm[-1]), f"the {case.name} model's aerodynamic table")
+    except StudyFileError as exc:
+        raise StudyFileError(f"{Path(spec.source).name}: {exc}" if spec.source else str(exc)) from None
+
+
 def _run_study(spec, parts, progress, lft):
     ctx = StudyContext(spec)
     out = StudyResult(spec)
     t = {}
     t0 = time.perf_counter()
-    ctx.case(ctx.nominal_fuel())
+    _check_table_machs(spec, ctx.case(ctx.nominal_fuel()))
+    out.aero = ctx.aero
+    if ctx.aero and ctx.aero["fallback"]:
+        out.notes.append(ctx.aero["fallback"])
     t["models"] = time.perf_counter() - t0
     if "nominal" in parts:
         t1 = time.perf_counter()

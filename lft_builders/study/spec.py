@@ -59,6 +59,7 @@ from lft_builders.study.values import (
     StudyFileError,
     check_keys,
     fuel_value,
+    machs_within,
     no_fuel,
     number_list,
     plain,
@@ -123,6 +124,13 @@ class StudySpec:
     source: str = ""
     user_model: object = None
 
+    def mach_values(self) -> list:
+        """``(table, key, mach)`` of every Mach number the study asks for (checked against the table)."""
+        out = [("model", "mach_range", m) for m in (self.mach_range or ())]
+        if self.mach_nominal is not None:
+            out.append(("model", "mach_nominal", self.mach_nominal))
+        return out + [("nominal", "selected_machs", m) for m in (self.selected_machs or ())]
+
     def to_dict(self) -> dict:
         return {
             "case": self.case,
@@ -170,6 +178,10 @@ def load_toml(path) -> dict:
             return tomllib.load(fh)
     except tomllib.TOMLDecodeError as exc:
         raise StudyFileError(f"{p.name}: not valid TOML: {exc}") from None
+    except UnicodeDecodeError as exc:  # a binary file, or text not in UTF-8
+        raise StudyFileError(f"{p.name}: not a TOML text file (not UTF-8 at byte {exc.start})") from None
+    except OSError as exc:  # a folder, no permission, ...
+        raise StudyFileError(f"{p}: cannot read the study file ({exc.strerror or exc})") from None
 
 
 def load_study(path) -> StudySpec:
@@ -426,4 +438,6 @@ def parse_study(data: dict, base_dir=".") -> StudySpec:
         if not vals:
             raise StudyFileError("[fuel_sweep] fuel: empty list")
         spec.fuel_sweep_lb = sorted({fuel_value("fuel_sweep", "fuel", v, capacity) for v in vals}, reverse=True)
+    if entry.mach_range is not None:  # user models: checked once built (lft_builders.study.runner)
+        machs_within(spec.mach_values(), *entry.mach_range, f"the {case} case's aerodynamic table")
     return spec

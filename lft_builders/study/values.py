@@ -9,7 +9,7 @@ import math
 import re
 
 __all__ = ["StudyFileError", "LB_PER_KG", "UNITS", "where", "quantity", "plain", "number_list", "range_check",
-           "check_keys", "fuel_value", "no_fuel"]
+           "check_keys", "fuel_value", "no_fuel", "machs_within"]
 
 LB_PER_KG = 1 / 0.45359237
 
@@ -104,12 +104,12 @@ def plain(table, key, v, kind=float):
         raise StudyFileError(
             f"{where(table, key)}: expected a plain number (the unit is in the key name), got {v!r}"
         )
+    if not math.isfinite(float(v)):
+        raise StudyFileError(f"{where(table, key)}: must be finite, got {v!r}")
     if kind is int:
         if float(v) != int(v):
             raise StudyFileError(f"{where(table, key)}: expected an integer, got {v!r}")
         return int(v)
-    if not math.isfinite(float(v)):
-        raise StudyFileError(f"{where(table, key)}: must be finite, got {v!r}")
     return float(v)
 
 
@@ -231,3 +231,28 @@ def no_fuel(what):
     names = " / ".join(fuel_case_names())
     return f"{what}: only the {names} case has"
 
+
+
+def machs_within(values, lo, hi, what):
+    """Refuse Mach numbers outside an aerodynamic table's Mach range ``[lo, hi]``.
+
+    Parameters
+    ----------
+    values : iterable of (str, str, float)
+        ``(table, key, mach)`` of every Mach number the study asks for.
+    lo, hi : float
+        The table's lowest and highest Mach number.
+    what : str
+        Whose table it is, for the message (``"the goland case's aerodynamic table"``).
+
+    Examples
+    --------
+    >>> machs_within([("model", "mach_range", 0.98)], 0.1, 0.6, "the table")
+    Traceback (most recent call last):
+    ...
+    lft_builders.study.values.StudyFileError: [model] mach_range: Mach 0.98 is outside the Mach range [0.1, 0.6] of the table
+    """
+    for table, key, m in values:
+        if not lo - 1e-9 <= m <= hi + 1e-9:
+            raise StudyFileError(f"{where(table, key)}: Mach {m:g} is outside the Mach range "
+                                 f"[{lo:g}, {hi:g}] of {what}")

@@ -34,15 +34,15 @@ from __future__ import annotations
 import json
 import time
 import warnings
-from pathlib import Path
 
 import numpy as np
 
 from lft_builders.flutter import k_method
 from lft_builders.transonic.mu_k import mu_k_flutter
 from lft_builders.cases.transonic_wing import RectangularWing, linear_gaf, table1_gaf
+from lft_builders.study.output import staged_report
 
-__all__ = ["kmethod_flutter_point", "flutter_vs_mach", "run_transonic_study"]
+__all__ = ["kmethod_flutter_point", "flutter_vs_mach", "run_transonic_study", "write_transonic_report"]
 
 _KEYS = {"study": {"case", "title", "frequencies", "interpretation", "mass_ratio"},
          "dip": {"machs", "k_max"},
@@ -169,15 +169,18 @@ def _plot(rows, out_png):
     plt.close(fig)
 
 
-def run_transonic_study(cfg: dict, out_dir) -> dict:
+def run_transonic_study(cfg: dict, out_dir, *, force: bool = False) -> dict:
     """Run the study described by the parsed TOML ``cfg``; write report.json and transonic_dip.png.
 
     Parameters
     ----------
     cfg : dict
         Parsed study file (module docstring).
-    out_dir : str or Path
-        Output directory (created).
+    out_dir : str or Path or None
+        Output folder, written whole with a manifest (:func:`lft_builders.study.output.staged_report`);
+        None: nothing written.
+    force : bool
+        Replace a non-empty folder that is not a previous mulft report.
 
     Returns
     -------
@@ -212,15 +215,37 @@ def run_transonic_study(cfg: dict, out_dir) -> dict:
                            "excluded: " + str(km[0]["warning"]))
         rows["mu_k"].append(d)
     t2 = time.perf_counter()
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    _plot(rows, out / "transonic_dip.png")
     rep = {"title": st.get("title", "transonic dip"), "wing": wing.to_dict(), "rho_kgm3": rho,
            "mass_ratio": wing.mass_ratio(rho), "table_interpretation": tab.meta["interpretation"],
-           "flutter": rows, "timings_s": {"k_method": t1 - t0, "mu_k": t2 - t1},
-           "files": {"report": str(out / "report.json"), "png": [str(out / "transonic_dip.png")]}}
-    (out / "report.json").write_text(json.dumps(rep, indent=1, default=str))
+           "flutter": rows, "timings_s": {"k_method": t1 - t0, "mu_k": t2 - t1}}
+    if out_dir is not None:
+        write_transonic_report(rep, out_dir, force=force)
     return rep
+
+
+def write_transonic_report(rep: dict, out_dir, *, force: bool = False) -> dict:
+    """Write a transonic study's ``report.json`` and ``transonic_dip.png`` into ``out_dir``, atomically.
+
+    Parameters
+    ----------
+    rep : dict
+        The report of :func:`run_transonic_study` (its ``files`` entry is set).
+    out_dir : str or Path
+        Output folder, written whole with a manifest (:func:`lft_builders.study.output.staged_report`).
+    force : bool
+        Replace a non-empty folder that is not a previous mulft report.
+
+    Returns
+    -------
+    dict
+        ``report`` (path) and ``png`` (list of paths), as after the swap.
+    """
+    with staged_report(out_dir, kind="transonic", force=force) as stage:
+        out = stage.dir
+        _plot(rep["flutter"], out / "transonic_dip.png")
+        rep["files"] = stage.final({"report": str(out / "report.json"), "png": [str(out / "transonic_dip.png")]})
+        (out / "report.json").write_text(json.dumps(rep, indent=1, default=str))
+    return rep["files"]
 
 
 def summary(rep: dict) -> str:

@@ -60,10 +60,11 @@ def test_version(capsys):
 
 
 def test_help_without_command(capsys):
-    assert main([]) == 0
-    out = capsys.readouterr().out
-    for cmd in ("cases", "flutter", "margin", "study", "demo"):
-        assert cmd in out
+    assert main([]) == 2  # a usage error (argparse convention), after printing the help
+    cap = capsys.readouterr()
+    for cmd in ("cases", "flutter", "margin", "study", "demo", "exit codes"):
+        assert cmd in cap.out
+    assert "no command" in cap.err
 
 
 def test_demo_json_matches_textbook(capsys):

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import functools
 import time
+import warnings
 
 import numpy as np
 
@@ -32,7 +33,7 @@ from lft_builders.cases.heavy_store.params import HeavyStoreParameters, build_wi
 from lft_builders.modal import ModalModel
 
 __all__ = ["DEFAULT_MACHS", "DEFAULT_K", "AERO_SOURCES", "heavy_store_dof_gaf", "heavy_store_gaf",
-           "project_gaf"]
+           "project_gaf", "resolve_aero_source"]
 
 DEFAULT_MACHS = (0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
 """Mach numbers of the default table (the heavy-store paper fits its LFT over Mach 0.4-0.9)."""
@@ -43,22 +44,42 @@ DEFAULT_K = (0.0, 0.02, 0.05, 0.08, 0.11, 0.14, 0.17, 0.2, 0.25, 0.3, 0.4, 0.5, 
 AERO_SOURCES = ("dlm", "strip", "auto")
 
 
-def _has_panelaero() -> bool:
-    try:
-        import importlib.util
+def resolve_aero_source(aero: str) -> tuple[str, str | None]:
+    """The aerodynamic method ``aero`` stands for here, and why it differs from the request.
 
-        return importlib.util.find_spec("panelaero") is not None
-    except (ImportError, ValueError):  # pragma: no cover
-        return False
+    ``"auto"`` is the doublet lattice when panelaero imports, else Theodorsen strip theory: that
+    fallback issues an :class:`~lft_builders.aero.dlm.AeroFallbackWarning` naming the real reason
+    (not installed, or the import error of a broken install) every time it is taken.
 
+    Parameters
+    ----------
+    aero : {"dlm", "strip", "auto"}
+        The method asked for.
 
-def _resolve_aero(aero: str) -> str:
+    Returns
+    -------
+    (str, str or None)
+        ``"dlm"`` or ``"strip"``, and the fallback reason (None: the method asked for).
+
+    Examples
+    --------
+    >>> resolve_aero_source("strip")
+    ('strip', None)
+    """
     if not isinstance(aero, str) or aero.lower() not in AERO_SOURCES:
         raise ValueError(f"unknown aero source {aero!r}; choose one of {AERO_SOURCES}")
     aero = aero.lower()
-    if aero == "auto":
-        return "dlm" if _has_panelaero() else "strip"
-    return aero
+    if aero != "auto":
+        return aero, None
+    from lft_builders.aero.dlm import AeroFallbackWarning, dlm_unavailable
+
+    why = dlm_unavailable()
+    if why is None:
+        return "dlm", None
+    note = (f"aero = 'auto': the doublet lattice is unavailable ({why}); Theodorsen strip theory is used "
+            "instead and its flutter numbers differ from the DLM's")
+    warnings.warn(note, AeroFallbackWarning, stacklevel=2)
+    return "strip", note
 
 
 def _dof_modal(params: HeavyStoreParameters, n_elements: int, n_sample_per_element: int = 8) -> ModalModel:
@@ -146,7 +167,7 @@ def heavy_store_dof_gaf(params: HeavyStoreParameters | None = None, *, n_element
         ``aero="dlm"`` without panelaero.
     """
     params = check_params(params)
-    src = _resolve_aero(aero)
+    src, _ = resolve_aero_source(aero)
     key_mach = tuple(float(m) for m in np.atleast_1d(mach))
     key_k = tuple(float(x) for x in np.atleast_1d(k))
     t = _dof_gaf_cached(_geometry_key(params), int(n_elements), key_mach, key_k, src, int(n_chord),
