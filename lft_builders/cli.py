@@ -30,7 +30,7 @@ import sys
 import numpy as np
 
 import mulft
-from lft_builders.cli_errors import EXIT_BAD_INPUT, EXIT_CODES_HELP, computing, emit_then_write, exit_code
+from lft_builders.cli_errors import EXIT_BAD_INPUT, EXIT_CODES_HELP, computing, emit_then_write, run_command
 from lft_builders.cli_model import parse_uncertain
 from mulft.serialize import json_tree
 
@@ -482,20 +482,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         print("mulft: error: no command given", file=sys.stderr)
         return EXIT_BAD_INPUT
-    try:
-        return int(args.func(args) or 0)
-    except KeyboardInterrupt as exc:
-        print(f"mulft {args.command}: interrupted", file=sys.stderr)
-        return exit_code(exc)
-    except Exception as exc:
-        if getattr(args, "traceback", False):
-            raise
-        code = exit_code(exc)
-        msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)
-        kind = "error" if code == EXIT_BAD_INPUT else "computation failed"
-        hint = "" if code == EXIT_BAD_INPUT else " (rerun with --traceback for the details)"
-        print(f"mulft {args.command}: {kind}: {msg}{hint}", file=sys.stderr)
-        return code
+    return run_command(args)
 
 
 if __name__ == "__main__":  # pragma: no cover

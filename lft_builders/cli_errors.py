@@ -28,10 +28,11 @@ Examples
 
 from __future__ import annotations
 
+import sys
 from contextlib import contextmanager
 
 __all__ = ["EXIT_OK", "EXIT_CHECKS_FAILED", "EXIT_BAD_INPUT", "EXIT_COMPUTATION_FAILED", "EXIT_INTERRUPTED",
-           "EXIT_CODES_HELP", "ComputationError", "computing", "exit_code", "emit_then_write"]
+           "EXIT_CODES_HELP", "ComputationError", "computing", "exit_code", "emit_then_write", "run_command"]
 
 EXIT_OK = 0
 EXIT_CHECKS_FAILED = 1
@@ -146,3 +147,32 @@ def emit_then_write(write, payload: dict, text: str, emit, as_json: bool):
     n_csv, n_png = (len(files.get(k, [])) if isinstance(files, dict) else 0 for k in ("csv", "png"))
     emit(payload, text + f"\n\nreport written to {where} ({n_csv} CSV, {n_png} PNG)", as_json)
     return files
+
+
+def run_command(args) -> int:
+    """Run a parsed subcommand (``args.func(args)``); an error becomes one stderr line and its code.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed arguments with ``func`` and ``command`` (``--traceback``: re-raise instead).
+
+    Returns
+    -------
+    int
+        The command's own code, or :func:`exit_code` of the exception that ended it.
+    """
+    try:
+        return int(args.func(args) or 0)
+    except KeyboardInterrupt as exc:
+        print(f"mulft {args.command}: interrupted", file=sys.stderr)
+        return exit_code(exc)
+    except Exception as exc:
+        if getattr(args, "traceback", False):
+            raise
+        code = exit_code(exc)
+        msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)
+        kind = "error" if code == EXIT_BAD_INPUT else "computation failed"
+        hint = "" if code == EXIT_BAD_INPUT else " (rerun with --traceback for the details)"
+        print(f"mulft {args.command}: {kind}: {msg}{hint}", file=sys.stderr)
+        return code

@@ -73,6 +73,11 @@ def parse_uncertain(text: str | None) -> dict:
                 out[name] = v
         except ValueError:
             raise ValueError(f"--uncertain: bad value for {name}: {val!r}") from None
+        lo, hi = out[name] if name == "damping" else (0.0, out[name])
+        top = {"damping": 0.5, "mass": 50.0, "stiffness": 50.0}.get(name)  # the study file's limits
+        if (name == "damping" and lo < -0.1) or (top is not None and hi > top):
+            raise ValueError(f"--uncertain: {name}={val} is out of range "
+                             + ("[-0.1, 0.5] (structural damping g)" if name == "damping" else f"(0, {top:g}] %"))
     return out
 
 
