@@ -26,6 +26,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -331,7 +332,7 @@ def _cmd_study(args) -> int:
     from lft_builders.study.output import check_destination
     from lft_builders.study.report import write_report
     from lft_builders.study.runner import run_study
-    from lft_builders.study.spec import load_study, load_toml
+    from lft_builders.study.spec import StudyFileError, load_study, load_toml
 
     data = load_toml(args.file)
     if "gust" in data:  # gust-response studies have their own runner
@@ -342,8 +343,13 @@ def _cmd_study(args) -> int:
         raise ValueError("--out DIR is required for this study")
     check_destination(args.out, force=args.force)  # before computing
     if data.get("study", {}).get("case") == "transonic-wing":  # k-method / mu-k study on tabulated aero
-        from lft_builders.transonic.study import run_transonic_study, summary, write_transonic_report
+        from lft_builders.transonic.study import (run_transonic_study, summary, validate_transonic_study,
+                                                  write_transonic_report)
 
+        try:
+            validate_transonic_study(data)
+        except (StudyFileError, KeyError) as exc:  # before computing; name the file
+            raise StudyFileError(f"{Path(args.file).name}: {exc.args[0] if exc.args else exc}") from None
         with computing("transonic study"):
             rep = run_transonic_study(data, None)
         emit_then_write(lambda: write_transonic_report(rep, args.out, force=args.force), rep, summary(rep),

@@ -47,10 +47,14 @@ class GustStudyError(ValueError):
 
 
 def _num(table, key, v, lo=None, hi=None, kind=float):
+    if isinstance(v, bool):
+        raise GustStudyError(f"[{table}] {key}: expected a number, got {v!r}")
     try:
         x = kind(v)
-    except (TypeError, ValueError):
-        raise GustStudyError(f"[{table}] {key}: expected a number, got {v!r}") from None
+    except (TypeError, ValueError, OverflowError):  # OverflowError: int(inf)
+        raise GustStudyError(f"[{table}] {key}: expected a finite number, got {v!r}") from None
+    if kind is int and x != v:
+        raise GustStudyError(f"[{table}] {key}: expected an integer, got {v!r}")
     if (lo is not None and x <= lo) or (hi is not None and x > hi) or not np.isfinite(x):
         raise GustStudyError(f"[{table}] {key}: {x} outside ({lo}, {hi}]")
     return x
@@ -342,7 +346,10 @@ def run_gust_study_cli(data: dict, args) -> int:
 
     out = args.out or Path(args.file).stem + "_report"  # in the working directory
     force = getattr(args, "force", False)
-    parse_gust_study(data)  # bad input: exit 2 before the folder check and the computation
+    try:  # bad input: exit 2 before the folder check and the computation
+        parse_gust_study(data)
+    except GustStudyError as exc:
+        raise GustStudyError(f"{Path(args.file).name}: {exc}") from None
     check_destination(out, force=force)
     with computing("gust study"):
         res = run_gust_study(data)

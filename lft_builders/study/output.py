@@ -187,7 +187,8 @@ def check_destination(out_dir, *, force: bool = False) -> Path:
     ------
     ReportFolderError
         ``out_dir`` (or a parent) is a file, the nearest existing parent is not writable, or
-        ``out_dir`` is a non-empty folder without a mulft manifest and ``force`` is False.
+        (unless ``force``) ``out_dir`` is a non-empty folder without a mulft manifest, or a previous
+        report holding files its manifest does not list (they would be deleted).
     """
     if out_dir is None or str(out_dir).strip() == "":
         raise ReportFolderError("--out: give an output folder")
@@ -209,9 +210,18 @@ def check_destination(out_dir, *, force: bool = False) -> Path:
         probe.rmdir()
     except OSError as exc:
         raise ReportFolderError(f"--out {out}: cannot write in {parent} ({exc.strerror or exc})") from None
-    if out.is_dir() and any(out.iterdir()) and not is_report_folder(out) and not force:
-        raise ReportFolderError(f"--out {out}: folder is not empty and holds no mulft report "
-                                f"({MANIFEST}); choose another folder or pass --force to replace its content")
+    if out.is_dir() and any(out.iterdir()) and not force:
+        if not is_report_folder(out):
+            raise ReportFolderError(f"--out {out}: folder is not empty and holds no mulft report "
+                                    f"({MANIFEST}); choose another folder or pass --force to replace its content")
+        try:
+            listed = {f["name"] for f in json.loads((out / MANIFEST).read_text(encoding="utf-8"))["files"]}
+        except (ValueError, KeyError, TypeError):
+            raise ReportFolderError(f"--out {out}: {MANIFEST} is damaged; pass --force to replace the folder") from None
+        foreign = sorted(set(_files(out)) - listed - {MANIFEST})
+        if foreign:
+            raise ReportFolderError(f"--out {out}: the previous report folder also holds {foreign[:5]}, which "
+                                    "are not part of it; move them or pass --force to replace the folder")
     return out
 
 

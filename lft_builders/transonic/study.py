@@ -42,7 +42,8 @@ from lft_builders.transonic.mu_k import mu_k_flutter
 from lft_builders.cases.transonic_wing import RectangularWing, linear_gaf, table1_gaf
 from lft_builders.study.output import staged_report
 
-__all__ = ["kmethod_flutter_point", "flutter_vs_mach", "run_transonic_study", "write_transonic_report"]
+__all__ = ["kmethod_flutter_point", "flutter_vs_mach", "run_transonic_study", "write_transonic_report",
+           "validate_transonic_study"]
 
 _KEYS = {"study": {"case", "title", "frequencies", "interpretation", "mass_ratio"},
          "dip": {"machs", "k_max"},
@@ -134,6 +135,50 @@ def _check_keys(cfg):
             raise KeyError(f"transonic study: [{table}] unknown key(s) {sorted(bad)} (known: {sorted(_KEYS[table])})")
 
 
+def validate_transonic_study(cfg: dict) -> None:
+    """Check a parsed transonic study file before any computation.
+
+    Parameters
+    ----------
+    cfg : dict
+        Parsed study file (module docstring).
+
+    Raises
+    ------
+    KeyError
+        An unknown table or key.
+    StudyFileError
+        A value that is not a finite number of the right kind, or out of range (names table and key).
+    """
+    _check_keys(cfg)
+    _check_values(cfg)
+
+
+def _check_values(cfg):
+    """Every number of the file finite, of the right kind and in range (before computing)."""
+    from lft_builders.study.values import StudyFileError, plain, range_check
+
+    def num(table, key, lo, hi, kind=float, lo_open=True):
+        if key in cfg.get(table, {}):
+            range_check(table, key, plain(table, key, cfg[table][key], kind), lo, hi, lo_open=lo_open)
+
+    num("study", "mass_ratio", 0.0, None)
+    num("dip", "k_max", 0.0, 10.0)
+    for key, lo, hi in (("cm_percent", 0.0, 100.0), ("disc", 0.0, 10.0)):
+        num("mu_k", key, lo, hi, lo_open=False)
+    num("mu_k", "speed_max_mps", 0.0, None)
+    for key, lo, hi in (("n_dm", 1, 50), ("n_phase", 1, 360), ("max_depth", 0, 10)):
+        num("mu_k", key, lo, hi, int, lo_open=False)
+    for table, lo, hi in (("dip", 0.0, 0.99), ("mu_k", 0.85, 0.875)):  # mu-k: the transonic table's Machs
+        if "machs" not in cfg.get(table, {}):
+            continue
+        ms = cfg[table]["machs"]
+        if not isinstance(ms, list) or not ms:
+            raise StudyFileError(f"[{table}] machs: expected a non-empty list of Mach numbers, got {ms!r}")
+        for m in ms:
+            range_check(table, "machs", plain(table, "machs", m), lo, hi, lo_open=table == "dip")
+
+
 def _plot(rows, out_png):
     import matplotlib
 
@@ -187,7 +232,7 @@ def run_transonic_study(cfg: dict, out_dir, *, force: bool = False) -> dict:
     dict
         The report (also in ``out_dir/report.json``) and ``files``.
     """
-    _check_keys(cfg)
+    validate_transonic_study(cfg)
     st, dip, muk = cfg.get("study", {}), cfg.get("dip", {}), cfg.get("mu_k", {})
     t0 = time.perf_counter()
     wing = RectangularWing.eastep_olsen(st.get("frequencies", "paper"))

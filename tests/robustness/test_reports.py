@@ -122,6 +122,14 @@ def test_non_report_folder_refused_unless_force(tmp_path):
     read_manifest(out)
 
 
+def test_own_files_added_to_a_previous_report_are_not_deleted(previous):
+    out, _ = previous
+    (out / "my_notes.txt").write_text("keep me")
+    with pytest.raises(ReportFolderError, match=r"also holds \['my_notes.txt'\].*--force"):
+        write_report(tiny_study_result(), out)
+    assert (out / "my_notes.txt").read_text() == "keep me"
+
+
 def test_empty_folder_is_accepted(tmp_path):
     (tmp_path / "rep").mkdir()
     with staged_report(tmp_path / "rep", kind="test") as stage:
