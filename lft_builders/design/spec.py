@@ -155,6 +155,9 @@ def parse_optimisation(data: dict, source: str = "<dict>") -> OptimisationSpec:
             raise ValueError(f"{src}: [[design.variable]] #{i}: {exc!r}") from None
     if not variables:
         raise ValueError(f"{src}: [design] needs at least one [[design.variable]]")
+    for key in ("segments", "n_basis"):
+        if key in dt and (isinstance(dt[key], bool) or not isinstance(dt[key], int)):
+            raise ValueError(f"{src}: [design] {key}: expected an integer, got {dt[key]!r}")
     try:
         design = BeamDesign(wing, variables, segments=dt.get("segments", 4), motors=motors, ply=ply,
                             n_basis=dt.get("n_basis", 8))

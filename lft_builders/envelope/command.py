@@ -86,6 +86,12 @@ def load_envelope_study(path) -> dict:
         raise ValueError(f"{path}: not valid TOML: {exc}") from None
     except UnicodeDecodeError as exc:  # a binary file, or text not in UTF-8
         raise ValueError(f"{path}: not a TOML text file (not UTF-8 at byte {exc.start})") from None
+    from lft_builders.study.values import StudyFileError, refuse_non_finite
+
+    try:
+        refuse_non_finite(data)
+    except StudyFileError as exc:
+        raise StudyFileError(f"{path}: {exc}") from None
     _check_keys(data, _TOP, str(path))
     for key in ("case", "envelope"):
         if key not in data:

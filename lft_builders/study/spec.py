@@ -65,6 +65,7 @@ from lft_builders.study.values import (
     plain,
     quantity,
     range_check,
+    refuse_non_finite,
 )
 
 __all__ = ["StudyFileError", "StudySpec", "RobustSpec", "load_study", "parse_study", "load_toml"]
@@ -175,7 +176,11 @@ def load_toml(path) -> dict:
         raise StudyFileError(f"study file not found: {p}")
     try:
         with p.open("rb") as fh:
-            return tomllib.load(fh)
+            data = tomllib.load(fh)
+        refuse_non_finite(data)  # no key takes inf or nan
+        return data
+    except StudyFileError as exc:
+        raise StudyFileError(f"{p.name}: {exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise StudyFileError(f"{p.name}: not valid TOML: {exc}") from None
     except UnicodeDecodeError as exc:  # a binary file, or text not in UTF-8

@@ -9,7 +9,7 @@ import math
 import re
 
 __all__ = ["StudyFileError", "LB_PER_KG", "UNITS", "where", "quantity", "plain", "number_list", "range_check",
-           "check_keys", "fuel_value", "no_fuel", "machs_within"]
+           "check_keys", "fuel_value", "no_fuel", "machs_within", "refuse_non_finite"]
 
 LB_PER_KG = 1 / 0.45359237
 
@@ -256,3 +256,39 @@ def machs_within(values, lo, hi, what):
         if not lo - 1e-9 <= m <= hi + 1e-9:
             raise StudyFileError(f"{where(table, key)}: Mach {m:g} is outside the Mach range "
                                  f"[{lo:g}, {hi:g}] of {what}")
+
+
+def refuse_non_finite(data, path=()):
+    """Refuse ``inf`` / ``nan`` anywhere in a parsed TOML file (no key of ours takes one).
+
+    Parameters
+    ----------
+    data : dict, list or scalar
+        The parsed file (or a part of it).
+    path : tuple
+        Keys and list indices leading to ``data`` (for the message).
+
+    Raises
+    ------
+    StudyFileError
+        Naming the table and key, e.g. ``[wing] n_elements: must be finite, got inf``.
+
+    Examples
+    --------
+    >>> refuse_non_finite({"design": {"variable": [{"upper": float("nan")}]}})
+    Traceback (most recent call last):
+    ...
+    lft_builders.study.values.StudyFileError: [design] variable[0].upper: must be finite, got nan
+    """
+    if isinstance(data, dict):
+        for k, v in data.items():
+            refuse_non_finite(v, path + (str(k),))
+    elif isinstance(data, list):
+        for i, v in enumerate(data):
+            refuse_non_finite(v, path + (i,))
+    elif isinstance(data, float) and not math.isfinite(data):
+        names = [p for p in path if isinstance(p, str)]
+        table = names[0] if len(path) > 1 else "top level"
+        key = "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in path[1 if len(path) > 1 else 0:]).lstrip(".")
+        raise StudyFileError(f"{where(table, key) if table != 'top level' else 'top level ' + key}: "
+                             f"must be finite, got {data!r}")

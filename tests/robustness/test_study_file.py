@@ -4,6 +4,8 @@ Each case used to end in a traceback (OverflowError, bare UnicodeDecodeError) or
 without naming the key.
 """
 
+from pathlib import Path
+
 import pytest
 
 from lft_builders.cli import main
@@ -25,7 +27,7 @@ HEAD = '[study]\ncase = "typical-section"\n'
     ('[robust]\nmass = "5 %"\nmu_points = nan\n', "[robust] mu_points: must be finite"),
     ('[robust]\nmass = "5 %"\nmu_points = 1e9\n', "[robust] mu_points: 1e+09 is out of range"),
     ('[robust]\nmass = nan\n', "[robust] mass: must be finite"),
-    ('[robust]\ndamping = [nan, 0.03]\n', "[robust] damping: must be finite"),
+    ("[robust]\ndamping = [nan, 0.03]\n", "[robust] damping[0]: must be finite, got nan"),
     ('[study]\ncase = "typical-section"\naltitude = "1e999 m"\n', "[study] altitude: must be finite"),
     ('[study]\ncase = "typical-section"\naltitude_m = nan\n', "[study] altitude_m: must be finite"),
     ("[model]\nmach_range = [0.01, 0.98]\n", "[model] mach_range: Mach 0.01 is outside the Mach range [0.1, 0.6]"),
@@ -75,4 +77,32 @@ def test_cli_binary_file_is_bad_input(tmp_path, capsys):
     assert main(["study", str(f), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err
     assert "x.toml: not a TOML text file" in err and "Traceback" not in err
+    assert not (tmp_path / "out").exists()
+
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.mark.parametrize("example, old, new, words", [
+    ("hale_flutter.toml", "n_elements = 16", "n_elements = inf", "[wing] n_elements: must be finite, got inf"),
+    ("hale_flutter.toml", "n_basis = 8", "n_basis = 2.5", "[design] n_basis: expected an integer, got 2.5"),
+    ("hale_flutter.toml", "lower = 1.0", "lower = nan", "[design] variable[0].lower: must be finite, got nan"),
+    ("launcher_gust.toml", "n_samples = 4096", "n_samples = 4096.5", "[gust] n_samples: expected an integer"),
+    ("launcher_gust.toml", "n_samples = 4096", "n_samples = inf", "[gust] n_samples: must be finite, got inf"),
+    ("transonic_wing.toml", "n_phase = 8", "n_phase = 1e400", "[mu_k] n_phase: must be finite, got inf"),
+    ("transonic_wing.toml", "max_depth = 2", "max_depth = 2.5", "[mu_k] max_depth: expected an integer"),
+    ("transonic_wing.toml", "mass_ratio = 166.28", 'mass_ratio = "heavy"', "[study] mass_ratio: expected a plain"),
+    ("transonic_wing.toml", "machs = [0.85, 0.875]", "machs = [0.85, 0.95]",
+     "[mu_k] machs: 0.95 is out of range [0.85, 0.875]"),
+    ("flying_wing_envelope.toml", "factor = 1.15", "factor = nan", "[envelope] factor: must be finite, got nan"),
+])
+def test_other_study_files_refuse_bad_numbers_before_computing(capsys, tmp_path, example, old, new, words):
+    text = (ROOT / "examples" / example).read_text()
+    assert old in text
+    f = tmp_path / "edited.toml"
+    f.write_text(text.replace(old, new, 1))
+    cmd = {"hale_flutter.toml": "optimise", "flying_wing_envelope.toml": "envelope"}.get(example, "study")
+    assert main([cmd, str(f), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "edited.toml" in err and words in err and "Traceback" not in err, err
     assert not (tmp_path / "out").exists()
