@@ -288,6 +288,7 @@ def _cmd_margin(args) -> int:
         "nominal": nom.to_dict(),
         "robust": None,
         "notes": notes,
+        "aero_source": case.table.source,  # the aerodynamics actually used
     }
     lines = [
         f"mulft margin: {case.title}",

@@ -14,7 +14,8 @@ transonic studies) writes it through :func:`staged_report`:
 
 An error or ``KeyboardInterrupt`` while writing deletes the staging folder and leaves ``DIR`` as
 it was. At every moment ``DIR`` is the complete old report, the complete new one, or (for the
-instant between the two renames) absent with the old report beside it. :func:`read_manifest` and
+instant between the two renames) absent with the old report beside it; the next write to ``DIR``
+puts such a set-aside report back and deletes staging folders left by killed runs. :func:`read_manifest` and
 :func:`load_report` refuse a folder without a valid manifest, with a file missing, changed or not
 listed.
 
@@ -181,7 +182,7 @@ def check_destination(out_dir, *, force: bool = False) -> Path:
     Returns
     -------
     Path
-        ``out_dir`` as a path.
+        ``out_dir`` as a path (a symbolic link: the folder it points to).
 
     Raises
     ------
@@ -193,6 +194,8 @@ def check_destination(out_dir, *, force: bool = False) -> Path:
     if out_dir is None or str(out_dir).strip() == "":
         raise ReportFolderError("--out: give an output folder")
     out = Path(out_dir)
+    if out.is_symlink():  # replace the folder it points to, keep the link
+        out = out.resolve()
     if out.exists() and not out.is_dir():
         raise ReportFolderError(f"--out {out}: is a file, not a folder")
     if out.is_dir():
@@ -275,12 +278,16 @@ def _alive(pid: int) -> bool:
 
 
 def _remove_stale(out: Path) -> None:
-    """Delete staging / old folders of ``out`` left by a killed process (pid no longer running)."""
-    for p in out.parent.glob(f"{out.name}.*-*"):
+    """Clean up after a process killed while writing ``out`` (its pid no longer running): delete
+    its staging folder; put its set-aside previous report back when ``out`` is missing."""
+    for p in sorted(out.parent.glob(f"{out.name}.*-*")):
         head, _, pid = p.name.rpartition("-")
         if head in (f"{out.name}.staging", f"{out.name}.old") and pid.isdigit() and p.is_dir():
             if int(pid) != os.getpid() and not _alive(int(pid)):
-                shutil.rmtree(p, ignore_errors=True)
+                if head.endswith(".old") and not out.exists():
+                    os.rename(p, out)  # killed between the two renames of the swap
+                else:
+                    shutil.rmtree(p, ignore_errors=True)
 
 
 def _write_manifest(stage: Path, kind: str) -> None:

@@ -181,6 +181,19 @@ def test_stale_staging_of_a_killed_run_is_removed(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]
 
 
+def test_report_set_aside_by_a_killed_swap_is_restored(previous):
+    out, snap = previous
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    os.rename(out, out.parent / f"rep.old-{int(dead.stdout)}")  # killed between the two renames
+    with pytest.raises(ReportFolderError, match="no such folder"):
+        read_manifest(out)
+    check_destination(out)
+    with pytest.raises(KeyboardInterrupt):  # the next run, interrupted too, still gets it back
+        with staged_report(out, kind="study"):
+            raise KeyboardInterrupt
+    assert snapshot(out) == snap and siblings(out) == []
+
+
 def test_final_paths_and_manifest_content(tmp_path):
     with staged_report(tmp_path / "rep", kind="test") as stage:
         p = stage.dir / "sub" / "b.json"
@@ -192,3 +205,14 @@ def test_final_paths_and_manifest_content(tmp_path):
     assert load_report(tmp_path / "rep", "sub/b.json") == [1]
     with pytest.raises(ReportFolderError, match="has no report.json"):
         load_report(tmp_path / "rep")
+
+
+def test_symlinked_out_keeps_the_link(tmp_path):
+    real = tmp_path / "real"
+    with staged_report(real, kind="test") as stage:
+        (stage.dir / "a.txt").write_text("1")
+    (tmp_path / "link").symlink_to(real)
+    with staged_report(tmp_path / "link", kind="test") as stage:
+        (stage.dir / "a.txt").write_text("2")
+    assert (tmp_path / "link").is_symlink() and (real / "a.txt").read_text() == "2"
+    read_manifest(tmp_path / "link")
