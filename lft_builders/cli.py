@@ -333,7 +333,7 @@ def _cmd_study(args) -> int:
     from lft_builders.study.output import check_destination
     from lft_builders.study.report import write_report
     from lft_builders.study.runner import run_study
-    from lft_builders.study.spec import StudyFileError, load_study, load_toml
+    from lft_builders.study.spec import load_study, load_toml
 
     data = load_toml(args.file)
     if "gust" in data:  # gust-response studies have their own runner
@@ -347,10 +347,7 @@ def _cmd_study(args) -> int:
         from lft_builders.transonic.study import (run_transonic_study, summary, validate_transonic_study,
                                                   write_transonic_report)
 
-        try:
-            validate_transonic_study(data)
-        except (StudyFileError, KeyError) as exc:  # before computing; name the file
-            raise StudyFileError(f"{Path(args.file).name}: {exc.args[0] if exc.args else exc}") from None
+        validate_transonic_study(data, source=Path(args.file).name)  # before computing
         with computing("transonic study"):
             rep = run_transonic_study(data, None)
         emit_then_write(lambda: write_transonic_report(rep, args.out, force=args.force), rep, summary(rep),
@@ -366,6 +363,8 @@ def _cmd_study(args) -> int:
         "ok": res.ok,
         "timings_s": res.timings_s,
         "fuel_sweep": None if res.fuel_sweep is None else res.fuel_sweep.to_dict(),
+        "aero": res.aero,  # the aerodynamic method actually used
+        "notes": list(res.notes),
     }
     emit_then_write(lambda: write_report(res, args.out, force=args.force), payload, res.summary(), _emit,
                     args.json)

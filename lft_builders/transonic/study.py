@@ -135,23 +135,33 @@ def _check_keys(cfg):
             raise KeyError(f"transonic study: [{table}] unknown key(s) {sorted(bad)} (known: {sorted(_KEYS[table])})")
 
 
-def validate_transonic_study(cfg: dict) -> None:
+def validate_transonic_study(cfg: dict, source: str | None = None) -> None:
     """Check a parsed transonic study file before any computation.
 
     Parameters
     ----------
     cfg : dict
         Parsed study file (module docstring).
+    source : str, optional
+        The file's name: messages start with it (and every error is then a StudyFileError).
 
     Raises
     ------
     KeyError
-        An unknown table or key.
+        An unknown table or key (without ``source``).
     StudyFileError
         A value that is not a finite number of the right kind, or out of range (names table and key).
     """
-    _check_keys(cfg)
-    _check_values(cfg)
+    if source is None:
+        _check_keys(cfg)
+        _check_values(cfg)
+        return
+    from lft_builders.study.values import StudyFileError
+
+    try:
+        validate_transonic_study(cfg)
+    except (StudyFileError, KeyError) as exc:
+        raise StudyFileError(f"{source}: {exc.args[0] if exc.args else exc}") from None
 
 
 def _check_values(cfg):
