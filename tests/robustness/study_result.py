@@ -1,5 +1,6 @@
 """A small real study result (typical section, nominal part) shared by the robustness tests."""
 
+import dataclasses
 import functools
 
 import numpy as np
@@ -11,10 +12,14 @@ from lft_builders.study.runner import NominalComparison, StudyResult
 from lft_builders.study.spec import parse_study
 
 
-@functools.lru_cache(maxsize=1)
-def tiny_study_result():
+@functools.lru_cache(maxsize=2)
+def tiny_study_result(plot: bool = True):
     """Hodges-Pierce typical section at sea level: the p-k flutter point at Mach 0.3 and a 6-Mach
-    p-k sweep (the V-g plot): what ``run_study`` gives for the nominal part, on a coarser grid."""
+    p-k sweep (the V-g plot): what ``run_study`` gives for the nominal part, on a coarser grid.
+    ``plot=False``: the same without the sweep (a report without PNG, quicker to write)."""
+    if not plot:
+        full = tiny_study_result(True)
+        return dataclasses.replace(full, nominal=dataclasses.replace(full.nominal, pk_sweep=None))
     spec = parse_study({"study": {"case": "typical-section", "title": "tiny"},
                         "nominal": {"selected_machs": [0.3]}})
     case = load_case("typical-section")

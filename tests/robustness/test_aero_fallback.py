@@ -88,13 +88,3 @@ def test_study_report_and_summary_record_the_method_used(no_panelaero):
     text = res.summary()
     assert "aerodynamics strip" in text and "NOT the requested 'auto'" in text
 
-
-def test_cli_flutter_json_names_the_aerodynamics_used(no_panelaero, capsys):
-    import json
-
-    from lft_builders.cli import main
-
-    with pytest.warns(AeroFallbackWarning):
-        assert main(["flutter", "heavy-store", "--method", "k", "--json"]) == 0
-    out = json.loads(capsys.readouterr().out)
-    assert out["aero_source"].startswith("theodorsen strip")

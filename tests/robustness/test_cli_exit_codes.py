@@ -32,7 +32,7 @@ def one_line_error(capsys, code, argv):
 @pytest.fixture()
 def study(monkeypatch):
     """Replace the computation; ``calls`` counts it, ``result`` / ``error`` decide what it does."""
-    state = {"calls": 0, "result": tiny_study_result(), "error": None}
+    state = {"calls": 0, "result": tiny_study_result(plot=False), "error": None}
 
     def fake_run_study(spec, **kw):
         state["calls"] += 1

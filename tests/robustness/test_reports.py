@@ -44,11 +44,20 @@ def quick_png(request, monkeypatch):
         monkeypatch.setattr(matplotlib.figure.Figure, "savefig", lambda self, path, **k: open(path, "wb").write(b"png"))
 
 
+NEEDS_PNG = ("test_report_has_manifest_of_every_file", "test_ctrl_c_in_savefig_keeps_previous")
+
+
 @pytest.fixture()
-def previous(tmp_path):
+def result(request):
+    """The study result to write: with the V-g plot where a PNG is under test, else without."""
+    return tiny_study_result(request.node.name in NEEDS_PNG)
+
+
+@pytest.fixture()
+def previous(tmp_path, result):
     """A complete previous report in tmp_path/rep, as the folder holds it."""
     out = tmp_path / "rep"
-    files = write_report(tiny_study_result(), out)
+    files = write_report(result, out)
     assert files["report"] == str(out / "report.json") and all(str(out) in p for p in files["csv"] + files["png"])
     return out, snapshot(out)
 
@@ -63,7 +72,7 @@ def test_report_has_manifest_of_every_file(previous):
     assert siblings(out) == []
 
 
-def test_disk_full_mid_report_keeps_previous(previous, monkeypatch):
+def test_disk_full_mid_report_keeps_previous(previous, result, monkeypatch):
     out, snap = previous
 
     def full_disk(path, *a, **k):
@@ -73,13 +82,13 @@ def test_disk_full_mid_report_keeps_previous(previous, monkeypatch):
 
     monkeypatch.setattr(report_module, "open", full_disk, raising=False)
     with pytest.raises(OSError, match="No space left"):
-        write_report(tiny_study_result(), out)
+        write_report(result, out)
     assert snapshot(out) == snap  # byte for byte the previous report
     assert siblings(out) == []  # no staging folder, no half report anywhere
     read_manifest(out)
 
 
-def test_ctrl_c_in_savefig_keeps_previous(previous, monkeypatch):
+def test_ctrl_c_in_savefig_keeps_previous(previous, result, monkeypatch):
     out, snap = previous
 
     def interrupted(self, *a, **k):
@@ -87,7 +96,7 @@ def test_ctrl_c_in_savefig_keeps_previous(previous, monkeypatch):
 
     monkeypatch.setattr(matplotlib.figure.Figure, "savefig", interrupted)
     with pytest.raises(KeyboardInterrupt):
-        write_report(tiny_study_result(), out)
+        write_report(result, out)
     assert snapshot(out) == snap
     assert siblings(out) == []
 
@@ -99,34 +108,34 @@ def test_first_report_interrupted_leaves_nothing(tmp_path, monkeypatch):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_files_of_an_earlier_study_do_not_survive(tmp_path):
+def test_files_of_an_earlier_study_do_not_survive(tmp_path, result):
     out = tmp_path / "rep"
     with staged_report(out, kind="study") as stage:  # an earlier, bigger study
         for name in ("report.json", "fig9_fuel_sweep.csv", "mu_critical.png"):
             (stage.dir / name).write_text("{}")
-    write_report(tiny_study_result(), out)
+    write_report(result, out)
     names = set(snapshot(out))
     assert "fig9_fuel_sweep.csv" not in names and "mu_critical.png" not in names
     read_manifest(out)
 
 
-def test_non_report_folder_refused_unless_force(tmp_path):
+def test_non_report_folder_refused_unless_force(tmp_path, result):
     out = tmp_path / "mine"
     out.mkdir()
     (out / "notes.txt").write_text("my notes")
     with pytest.raises(ReportFolderError, match=r"not empty and holds no mulft report.*--force"):
-        write_report(tiny_study_result(), out)
+        write_report(result, out)
     assert (out / "notes.txt").read_text() == "my notes"
-    write_report(tiny_study_result(), out, force=True)
+    write_report(result, out, force=True)
     assert not (out / "notes.txt").exists()
     read_manifest(out)
 
 
-def test_own_files_added_to_a_previous_report_are_not_deleted(previous):
+def test_own_files_added_to_a_previous_report_are_not_deleted(previous, result):
     out, _ = previous
     (out / "my_notes.txt").write_text("keep me")
     with pytest.raises(ReportFolderError, match=r"also holds \['my_notes.txt'\].*--force"):
-        write_report(tiny_study_result(), out)
+        write_report(result, out)
     assert (out / "my_notes.txt").read_text() == "keep me"
 
 
