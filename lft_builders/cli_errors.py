@@ -8,7 +8,7 @@ code   meaning
        (``mulft study``: a robust worst case not confirmed by the p-method or a robust range
        not containing its nominal, ``"ok": false``; ``mulft optimise``: its checks)
 2      bad input or usage: unknown command or option, no command, bad study file, key or value,
-       missing file, unusable ``--out`` folder (nothing is computed)
+       missing file, unusable ``--out`` folder (nothing is computed), a missing optional package
 3      the computation failed, or the report could not be written after computing (the summary
        is still printed)
 130    interrupted (Ctrl-C); a previous report in ``--out`` is left intact
@@ -59,15 +59,16 @@ def _input_error_classes():
     from lft_builders.study.output import ReportFolderError
     from lft_builders.study.values import StudyFileError
 
-    return (StudyFileError, ModelInputError, ReportFolderError, FileNotFoundError)
+    # ImportError: an optional package missing or broken (aero = "dlm" without panelaero): a setup problem
+    return (StudyFileError, ModelInputError, ReportFolderError, FileNotFoundError, ImportError)
 
 
 @contextmanager
 def computing(what: str):
     """Mark the computing phase of a command: a failure here is exit code 3, not bad input.
 
-    Study-file, model-input and output-folder errors raised inside (late validation) stay input
-    errors; ``KeyboardInterrupt`` passes through.
+    Study-file, model-input and output-folder errors raised inside (late validation) and a missing
+    optional package (ImportError) stay input errors; ``KeyboardInterrupt`` passes through.
 
     Parameters
     ----------

@@ -83,6 +83,7 @@ def test_failed_checks_exit_1_report_written(study, capsys, tmp_path, monkeypatc
     (RuntimeError("IPM stalled"), 3, "computation failed: study failed: RuntimeError: IPM stalled"),
     (ValueError("no crossing in range"), 3, "computation failed: study failed: ValueError: no crossing"),
     (StudyFileError("x.toml: [model] mach_range: Mach 0.95 is outside"), 2, "error: x.toml: [model] mach_range"),
+    (ImportError("the doublet-lattice GAF source needs the optional package 'panelaero'"), 2, "error: the doublet"),
 ])
 def test_failed_computation_exit_codes(study, capsys, tmp_path, error, code, words):
     study["error"] = error
