@@ -375,17 +375,24 @@ def run_study(
         return _run_study(spec, parts, progress, lft)
 
 
-def _check_table_machs(spec, case):
-    """The study's Mach numbers against the built model's table (a user model's range is known only now)."""
+def _check_against_model(spec, case):
+    """The study's Mach numbers against the built model's table (a user model's range is known only
+    now) and its ``[robust] modes`` against the model's modes, before any computation."""
     from pathlib import Path
 
+    from lft_builders.study.context import robust_modes
     from lft_builders.study.values import StudyFileError, machs_within
 
     tm = case.table.mach
-    if not case.table.has_mach:
-        return
     try:
-        machs_within(spec.mach_values(), float(tm[0]), float(tm[-1]), f"the {case.name} model's aerodynamic table")
+        if case.table.has_mach:
+            machs_within(spec.mach_values(), float(tm[0]), float(tm[-1]),
+                         f"the {case.name} model's aerodynamic table")
+        if spec.robust is not None:
+            try:
+                robust_modes(case, spec.robust.modes)
+            except KeyError as exc:
+                raise StudyFileError(exc.args[0]) from None
     except StudyFileError as exc:
         raise StudyFileError(f"{Path(spec.source).name}: {exc}" if spec.source else str(exc)) from None
 
@@ -395,7 +402,7 @@ def _run_study(spec, parts, progress, lft):
     out = StudyResult(spec)
     t = {}
     t0 = time.perf_counter()
-    _check_table_machs(spec, ctx.case(ctx.nominal_fuel()))
+    _check_against_model(spec, ctx.case(ctx.nominal_fuel()))
     out.aero = ctx.aero
     if ctx.aero and ctx.aero["fallback"]:
         out.notes.append(ctx.aero["fallback"])

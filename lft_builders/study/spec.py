@@ -172,6 +172,8 @@ def load_toml(path) -> dict:
                 "reading TOML on Python 3.10 needs the 'tomli' package (pip install tomli)"
             ) from None
     p = Path(path)
+    if p.is_dir():
+        raise StudyFileError(f"{p}: is a folder, not a study file")
     if not p.is_file():
         raise StudyFileError(f"study file not found: {p}")
     try:

@@ -71,6 +71,22 @@ def test_mach_keys_checked_against_the_built_table_before_computing(monkeypatch)
         run_study(spec)
 
 
+def test_robust_modes_checked_against_the_model_before_computing(tmp_path, capsys, monkeypatch):
+    import lft_builders.study.runner as runner
+
+    monkeypatch.setattr(runner, "nominal_comparison", lambda *a, **k: pytest.fail("computed before checking"))
+    f = tmp_path / "modes.toml"
+    f.write_text(HEAD + '[robust]\nmass = "5 %"\nmodes = [7]\n')
+    assert main(["study", str(f), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "modes.toml: [robust] modes: mode 7 is not in the model (modes kept: [1, 2])" in err
+
+
+def test_folder_given_as_study_file(tmp_path):
+    with pytest.raises(StudyFileError, match="is a folder, not a study file"):
+        load_study(tmp_path)
+
+
 def test_cli_binary_file_is_bad_input(tmp_path, capsys):
     f = tmp_path / "x.toml"
     f.write_bytes(bytes(range(128, 256)))
