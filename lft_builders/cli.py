@@ -342,7 +342,7 @@ def _cmd_study(args) -> int:
         return run_gust_study_cli(data, args)
     if args.out is None:
         raise ValueError("--out DIR is required for this study")
-    check_destination(args.out, force=args.force)  # before computing
+    check_destination(args.out, force=args.force, keep=[args.file])  # before computing
     if data.get("study", {}).get("case") == "transonic-wing":  # k-method / mu-k study on tabulated aero
         from lft_builders.transonic.study import (run_transonic_study, summary, validate_transonic_study,
                                                   write_transonic_report)

@@ -34,7 +34,7 @@ def run_cli(args, emit) -> int:
 
     spec = load_optimisation(args.file)
     force = getattr(args, "force", False)
-    check_destination(args.out, force=force)  # before computing
+    check_destination(args.out, force=force, keep=[args.file])  # before computing
     with computing("optimisation"):
         res = run_optimisation(spec, progress=not getattr(args, "quiet", False) and not args.json)
     payload = {"report": None, "table": res.table, "checks": res.checks, "ok": res.ok,

@@ -235,7 +235,7 @@ def run(args) -> int:
     data = load_envelope_study(args.file)
     force = getattr(args, "force", False)
     if args.out:
-        check_destination(args.out, force=force)  # before computing
+        check_destination(args.out, force=force, keep=[args.file])  # before computing
     say = None if (args.quiet or args.json) else (lambda s: print(s, file=sys.stderr))
     report, timing = run_envelope_study(data, progress=say)  # validates the tables as it goes: bad input -> 2
     title = data.get("title", Path(args.file).stem)

@@ -350,7 +350,7 @@ def run_gust_study_cli(data: dict, args) -> int:
         parse_gust_study(data)
     except GustStudyError as exc:
         raise GustStudyError(f"{Path(args.file).name}: {exc}") from None
-    check_destination(out, force=force)
+    check_destination(out, force=force, keep=[args.file])
     with computing("gust study"):
         res = run_gust_study(data)
 

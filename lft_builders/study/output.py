@@ -169,7 +169,7 @@ def _guard(out: Path) -> None:
         raise ReportFolderError(f"--out {out}: refusing to replace {r} (the root, home or working folder)")
 
 
-def check_destination(out_dir, *, force: bool = False) -> Path:
+def check_destination(out_dir, *, force: bool = False, keep=()) -> Path:
     """Check that a report can be written to ``out_dir`` (before any computation).
 
     Parameters
@@ -178,6 +178,9 @@ def check_destination(out_dir, *, force: bool = False) -> Path:
         The output folder (it need not exist; missing parents are created when writing).
     force : bool
         Accept a non-empty folder that is not a previous mulft report (its content is replaced).
+    keep : sequence of path-like
+        Files that must survive (the study's input files): refused, even with ``force``, when they
+        lie inside ``out_dir``.
 
     Returns
     -------
@@ -200,6 +203,10 @@ def check_destination(out_dir, *, force: bool = False) -> Path:
         raise ReportFolderError(f"--out {out}: is a file, not a folder")
     if out.is_dir():
         _guard(out)
+        r = out.resolve()
+        for k in keep:
+            if r in Path(k).resolve().parents:
+                raise ReportFolderError(f"--out {out}: holds the input file {k}; write the report elsewhere")
     parent = out.absolute().parent
     while not parent.exists():
         parent = parent.parent

@@ -109,6 +109,14 @@ def test_bad_out_refused_before_computing(study, capsys, tmp_path, make, words):
     assert words in cap.err and study["calls"] == 0
 
 
+def test_force_never_deletes_the_study_file(study, capsys, tmp_path):
+    f = tmp_path / "work" / "study.toml"
+    f.parent.mkdir()
+    f.write_text(Path(TS_TOML).read_text())
+    cap = one_line_error(capsys, 2, ["study", str(f), "--out", str(f.parent), "--force"])
+    assert "holds the input file" in cap.err and f.is_file() and study["calls"] == 0
+
+
 def test_force_replaces_a_non_report_folder(study, capsys, tmp_path):
     out = tmp_path / "dest"
     out.mkdir()
