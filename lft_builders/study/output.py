@@ -15,9 +15,9 @@ transonic studies) writes it through :func:`staged_report`:
 An error or ``KeyboardInterrupt`` while writing deletes the staging folder and leaves ``DIR`` as
 it was. At every moment ``DIR`` is the complete old report, the complete new one, or (for the
 instant between the two renames) absent with the old report beside it; the next write to ``DIR``
-puts such a set-aside report back and deletes staging folders left by killed runs. :func:`read_manifest` and
-:func:`load_report` refuse a folder without a valid manifest, with a file missing, changed or not
-listed.
+puts such a set-aside report back and deletes staging folders left by killed runs.
+:func:`read_manifest` and :func:`load_report` refuse a folder without a valid manifest, with a file
+missing, changed or not listed.
 
 Examples
 --------
@@ -297,11 +297,21 @@ def _remove_stale(out: Path) -> None:
                     shutil.rmtree(p, ignore_errors=True)
 
 
+def _fsync(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
 def _write_manifest(stage: Path, kind: str) -> None:
     import mulft
 
-    files = [{"name": n, "bytes": (stage / n).stat().st_size, "sha256": _sha256(stage / n)}
-             for n in _files(stage) if n != MANIFEST]
+    names = [n for n in _files(stage) if n != MANIFEST]
+    for n in names:  # on disk before the manifest vouches for them
+        _fsync(stage / n)
+    files = [{"name": n, "bytes": (stage / n).stat().st_size, "sha256": _sha256(stage / n)} for n in names]
     man = {"format": _FORMAT, "kind": kind, "mulft_version": mulft.__version__,
            "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "files": files}
     tmp = stage / (MANIFEST + ".part")
