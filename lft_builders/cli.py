@@ -178,7 +178,8 @@ def _cmd_flutter(args) -> int:
         "reference": case.reference,
     }
     payload["aero_source"] = case.table.source  # the aerodynamics actually used
-    lines = [f"mulft flutter: {case.title}", f"  {args.method} method, {sweep}", f"  aerodynamics: {case.table.source}"]
+    lines = [f"mulft flutter: {case.title}", f"  {args.method} method, {sweep}",
+             f"  aerodynamics: {case.table.source}"]
     if not pts and not dv:
         lines.append("  no flutter or divergence point in the sweep")
     if pts or dv:
@@ -343,7 +344,7 @@ def _cmd_study(args) -> int:
     if args.out is None:
         raise ValueError("--out DIR is required for this study")
     check_destination(args.out, force=args.force, keep=[args.file])  # before computing
-    if data.get("study", {}).get("case") == "transonic-wing":  # k-method / mu-k study on tabulated aero
+    if isinstance(data.get("study"), dict) and data["study"].get("case") == "transonic-wing":  # k-method / mu-k study on tabulated aero
         from lft_builders.transonic.study import (run_transonic_study, summary, validate_transonic_study,
                                                   write_transonic_report)
 
