@@ -159,8 +159,9 @@ def _read_arrays(path) -> dict:
     if ext in (".h5", ".hdf5"):
         try:
             import h5py
-        except ImportError:
-            raise ImportError(f"{path}: reading HDF5 needs the 'h5py' package (pip install h5py)") from None
+        except ImportError as exc:  # not installed, or a broken install: say which
+            raise ImportError(f"{path}: reading HDF5 needs the 'h5py' package (pip install h5py); "
+                              f"import failed: {exc}") from exc
         out = {}
         with h5py.File(path, "r") as f:
             for k, v in f.items():

@@ -249,7 +249,8 @@ def mass_drag_front(problem, *, population: int = 40, generations: int = 25, see
         from pymoo.core.problem import ElementwiseProblem
         from pymoo.optimize import minimize as pymoo_minimize
     except ImportError as exc:  # pragma: no cover - optional extra
-        raise ImportError("the genetic algorithm needs pymoo: pip install 'mulft[optimise]'") from exc
+        raise ImportError("the genetic algorithm needs pymoo: pip install 'mulft[optimise]' "
+                          f"(import failed: {exc})") from exc
 
     d = problem.design
     lo, up = d.bounds
