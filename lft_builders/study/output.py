@@ -165,7 +165,11 @@ def _guard(out: Path) -> None:
     and its ancestors."""
     r = out.resolve()
     cwd = Path.cwd().resolve()
-    if r == Path(r.anchor) or r == Path.home().resolve() or r == cwd or r in cwd.parents:
+    try:
+        home = Path.home().resolve()
+    except (RuntimeError, KeyError):  # no home folder known
+        home = None
+    if r == Path(r.anchor) or r == home or r == cwd or r in cwd.parents:
         raise ReportFolderError(f"--out {out}: refusing to replace {r} (the root, home or working folder)")
 
 
