@@ -226,8 +226,10 @@ def check_destination(out_dir, *, force: bool = False, keep=()) -> Path:
         raise ReportFolderError(f"--out {out}: cannot write in {parent} ({exc.strerror or exc})") from None
     if out.is_dir() and any(out.iterdir()) and not force:
         if not is_report_folder(out):
+            old = " (a report of an older mulft has no manifest)" if (out / "report.json").is_file() else ""
             raise ReportFolderError(f"--out {out}: folder is not empty and holds no mulft report "
-                                    f"({MANIFEST}); choose another folder or pass --force to replace its content")
+                                    f"({MANIFEST}){old}; choose another folder or pass --force to replace "
+                                    "its content")
         try:
             listed = {f["name"] for f in json.loads((out / MANIFEST).read_text(encoding="utf-8"))["files"]}
         except (ValueError, KeyError, TypeError):

@@ -139,6 +139,17 @@ def test_own_files_added_to_a_previous_report_are_not_deleted(previous, result):
     assert (out / "my_notes.txt").read_text() == "keep me"
 
 
+def test_report_of_an_older_version_needs_force(tmp_path, result):
+    out = tmp_path / "rep"
+    out.mkdir()
+    (out / "report.json").write_text("{}")
+    (out / "fig9_fuel_sweep.csv").write_text("old")
+    with pytest.raises(ReportFolderError, match="older mulft has no manifest.*--force"):
+        write_report(result, out)
+    write_report(result, out, force=True)
+    assert "fig9_fuel_sweep.csv" not in snapshot(out)
+
+
 def test_empty_folder_is_accepted(tmp_path):
     (tmp_path / "rep").mkdir()
     with staged_report(tmp_path / "rep", kind="test") as stage:
