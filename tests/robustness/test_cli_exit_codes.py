@@ -167,3 +167,14 @@ def test_margin_uncertain_repeated_options_combine():
     from lft_builders.cli_model import parse_uncertain
 
     assert parse_uncertain(["mass=5", "damping=0:0.02"]) == {"mass": 5.0, "damping": (0.0, 0.02)}
+
+
+def test_ctrl_c_while_writing_prints_summary_and_exits_130(study, capsys, tmp_path, monkeypatch):
+    def interrupted(*a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(report_module, "write_report", interrupted)
+    assert main(["study", TS_TOML, "--out", str(tmp_path / "rep")]) == 130
+    cap = capsys.readouterr()
+    assert "Nominal comparison" in cap.out and "report NOT written: KeyboardInterrupt" in cap.out
+    assert "interrupted" in cap.err and not (tmp_path / "rep").exists()
