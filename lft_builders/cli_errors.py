@@ -24,6 +24,9 @@ Examples
 2
 >>> exit_code(ComputationError("solver failed"))
 3
+>>> import numpy as np
+>>> exit_code(np.linalg.LinAlgError("Singular matrix"))
+3
 """
 
 from __future__ import annotations
@@ -103,6 +106,10 @@ def exit_code(exc: BaseException) -> int:
     if isinstance(exc, KeyboardInterrupt):
         return EXIT_INTERRUPTED
     if isinstance(exc, ComputationError):
+        return EXIT_COMPUTATION_FAILED
+    import numpy as np
+
+    if isinstance(exc, np.linalg.LinAlgError):  # a ValueError subclass, but never bad input
         return EXIT_COMPUTATION_FAILED
     if isinstance(exc, _INPUT_ERRORS):
         return EXIT_BAD_INPUT
