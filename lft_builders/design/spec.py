@@ -14,6 +14,9 @@ Layout (see ``examples/hale_flutter.toml``)::
     [cruise]        the CruiseModel fields, and x_cg0_m
     [optimise]      population, generations, seed, slsqp_maxiter, slsqp_starts
     [recheck]       n_modes, n_speeds, n_strips (the independent p-k re-check)
+    [robust]        enabled, stiffness_percent, mass_percent, n_modes, n_lags, start_fraction,
+                    top_fraction, max_pieces, pk_rtol, n_strips, max_designs (the mu-certified
+                    flutter speed of :mod:`lft_builders.design.robust`; default on, +-5 % stiffness)
 
 Examples
 --------
@@ -35,6 +38,7 @@ from pathlib import Path
 from lft_builders.design.flutter import FlutterConstraint
 from lft_builders.design.objectives import CruiseModel
 from lft_builders.design.problem import DesignProblem
+from lft_builders.design.robust import RobustSpeedSettings
 from lft_builders.design.variables import BeamDesign, DesignVariable, PlyModel
 from lft_builders.structure.beam import BeamWing
 from lft_builders.structure.planform import PointMass, WingPlanform
@@ -60,6 +64,10 @@ class OptimisationSpec:
     problem : DesignProblem
     optimise, recheck : dict
         Settings (defaults filled in).
+    robust : RobustSpeedSettings
+        The certified flutter speed's box and settings.
+    robust_max_designs : int
+        Front designs (in order of increasing power) certified until one meets the requirement.
     source : str
         File name (or ``"<dict>"``).
     raw : dict
@@ -69,6 +77,8 @@ class OptimisationSpec:
     problem: DesignProblem
     optimise: dict
     recheck: dict
+    robust: RobustSpeedSettings = field(default_factory=RobustSpeedSettings)
+    robust_max_designs: int = 3
     source: str = "<dict>"
     raw: dict = field(default_factory=dict, repr=False)
 
@@ -117,7 +127,7 @@ def parse_optimisation(data: dict, source: str = "<dict>") -> OptimisationSpec:
         Missing or unknown keys, wrong types or values (the message names the file and the key).
     """
     src = source
-    _known(data, ("wing", "motor", "ply", "design", "flutter", "cruise", "optimise", "recheck", "title"), "top level", src)
+    _known(data, ("wing", "motor", "ply", "design", "flutter", "cruise", "optimise", "recheck", "robust", "title"), "top level", src)
     w = _table(data, "wing", src)
     _known(w, _PLANFORM + _WING, "wing", src)
     try:
@@ -177,8 +187,18 @@ def parse_optimisation(data: dict, source: str = "<dict>") -> OptimisationSpec:
                                 x_cg0_m=x_cg0, speed_margin=ft.get("speed_margin", 0.0))
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{src}: [flutter]/[cruise]: {exc}") from None
+    rt = dict(_table(data, "robust", src, required=False))
+    _known(rt, tuple(RobustSpeedSettings().to_dict()) + ("max_designs",), "robust", src)
+    max_designs = rt.pop("max_designs", 3)
+    if isinstance(max_designs, bool) or not isinstance(max_designs, int) or not 1 <= max_designs <= 50:
+        raise ValueError(f"{src}: [robust] max_designs must be an integer in [1, 50], got {max_designs!r}")
+    try:
+        robust = RobustSpeedSettings(**rt)
+    except ValueError as exc:
+        raise ValueError(f"{src}: {exc}") from None
     return OptimisationSpec(design, problem, _settings(_table(data, "optimise", src, False), _OPT, "optimise", src),
-                            _settings(_table(data, "recheck", src, False), _RECHECK, "recheck", src), src, data)
+                            _settings(_table(data, "recheck", src, False), _RECHECK, "recheck", src), robust,
+                            max_designs, src, data)
 
 
 def load_optimisation(path) -> OptimisationSpec:

@@ -14,7 +14,10 @@ Checks (in ``checks``):
   :func:`lft_builders.flutter.pk.pk_method` -- flutter-free up to the required speed;
 * the front is non-dominated;
 * the SLSQP optimum lies on or near the front: its power is within 1 % of the front's lowest power
-  and no front design dominates it by more than 1 % of the front's objective ranges.
+  and no front design dominates it by more than 1 % of the front's objective ranges;
+* ``chosen_certified`` (``[robust] enabled``): the chosen design's mu-certified lowest flutter
+  speed over the stiffness (and mass) box of :mod:`lft_builders.design.robust` meets the required
+  speed, and the p-k method at the box corners agrees with it.
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from lft_builders.design.optimise import mass_drag_front, minimise_power
+from lft_builders.design.robust import certified_flutter_speed
 from mulft.pareto import non_dominated
 
 __all__ = ["OptimisationResult", "run_optimisation", "independent_flutter_speed", "write_optimisation_report"]
@@ -78,7 +82,8 @@ class OptimisationResult:
     front : FrontResult
         All NSGA-II designs and their front.
     chosen : DesignEvaluation
-        The front design of least cruise power.
+        The least-power front design whose mu-certified flutter speed meets the requirement (the
+        least-power front design when none of those tried does, or certification is off).
     table : list of dict
         Chosen design versus baseline and SLSQP optimum (``quantity``, ``baseline``, ``chosen``,
         ``slsqp``).
@@ -87,7 +92,8 @@ class OptimisationResult:
     timings_s : dict
         Wall-clock time per stage [s].
     robust : dict
-        Status of the certified flutter speed.
+        The certified flutter speeds (:mod:`lft_builders.design.robust`): settings, baseline,
+        every front design certified, the choice and why.
     """
 
     baseline: object
@@ -149,8 +155,6 @@ def run_optimisation(spec, *, progress: bool = False) -> OptimisationResult:
     fr = [front.evaluations[i] for i in front.front]
     if not fr:
         raise ValueError(f"{spec.source}: no feasible design found by the genetic algorithm")
-    ic = int(np.argmin([e.power_w for e in fr]))
-    chosen = fr[ic]
     t0 = time.perf_counter()
     rc = spec.recheck
     kw = dict(rho_kgm3=prob.flutter.rho, speed_max_mps=prob.flutter.v_max, n_modes=rc["n_modes"],
@@ -160,8 +164,11 @@ def run_optimisation(spec, *, progress: bool = False) -> OptimisationResult:
     v_grad = independent_flutter_speed(d, grad.x, **kw)
     t["recheck"] = time.perf_counter() - t0
     free = [not (np.isfinite(v) and v < prob.v_req) for v in indep]
+    t0 = time.perf_counter()
+    ic, robust, cert = _robust_choice(spec, fr, free, progress)
+    t["robust"] = time.perf_counter() - t0
+    chosen = fr[ic]
     F = np.array([[e.added_mass_kg, e.drag_increment_n] for e in fr])
-    p_front = min(e.power_w for e in fr)
     checks = {
         "front_recheck_pk": {"ok": bool(all(free)), "n_front": len(fr), "n_flutter_free": int(sum(free)),
                              "independent_speeds_mps": [None if not np.isfinite(v) else v for v in indep],
@@ -169,22 +176,69 @@ def run_optimisation(spec, *, progress: bool = False) -> OptimisationResult:
         "front_non_dominated": {"ok": bool(np.all(non_dominated(F)))},
         "gradient_on_front": _near_front(grad, fr, F),
     }
+    if spec.robust.enabled:
+        rc_ch = cert.get("chosen")
+        checks["chosen_certified"] = {
+            "ok": bool(rc_ch is not None and rc_ch.meets(prob.v_req) and rc_ch.pk_check_ok),
+            "certified_speed_mps": None if rc_ch is None else rc_ch.certified_speed_mps,
+            "speed_required_mps": prob.v_req,
+            "pk_corners_ok": None if rc_ch is None else rc_ch.pk_check_ok}
     rows = []
 
     def row(q, fn):
-        rows.append({"quantity": q, "baseline": fn(base, v_base), "chosen": fn(chosen, indep[ic]),
-                     "slsqp": fn(grad.evaluation, v_grad)})
+        rows.append({"quantity": q, "baseline": fn(base, v_base, "baseline"), "chosen": fn(chosen, indep[ic], "chosen"),
+                     "slsqp": fn(grad.evaluation, v_grad, "slsqp")})
 
-    row("added mass [kg]", lambda e, v: e.added_mass_kg)
-    row("drag [N]", lambda e, v: e.drag_n)
-    row("power [W]", lambda e, v: e.power_w)
-    row("V_f fixed basis [m/s]", lambda e, v: e.flutter_speed_mps if e.flutter_found else None)
-    row("V_f p-k check [m/s]", lambda e, v: None if not np.isfinite(v) else v)
-    row("V_f certified [m/s]", lambda e, v: "not certified")
-    robust = {"certified": False,
-              "note": "no mu certificate over a stiffness / mass box is computed by this study: "
-                      "the certified flutter speed is reported as 'not certified'"}
+    def certified(e, v, who):
+        r = cert.get(who)
+        if r is None:
+            return "not computed"
+        return r.certified_speed_mps if r.certified else "not certified"
+
+    row("added mass [kg]", lambda e, v, w: e.added_mass_kg)
+    row("drag [N]", lambda e, v, w: e.drag_n)
+    row("power [W]", lambda e, v, w: e.power_w)
+    row("V_f fixed basis [m/s]", lambda e, v, w: e.flutter_speed_mps if e.flutter_found else None)
+    row("V_f p-k check [m/s]", lambda e, v, w: None if not np.isfinite(v) else v)
+    row("V_f certified [m/s]", certified)
+    row("V_f reached [m/s]", lambda e, v, w: None if w not in cert else cert[w].reached_speed_mps)
     return OptimisationResult(base, grad, front, chosen, rows, checks, t, robust)
+
+
+def _robust_choice(spec, fr, free, progress):
+    """The least-power front design whose certified flutter speed meets the requirement.
+
+    Front designs are certified in order of increasing power (at most ``spec.robust_max_designs``,
+    each also flutter-free by the independent p-k); the first that meets ``speed_required_mps`` is
+    chosen. When none does (or certification is off), the least-power design is chosen and the
+    status says so. The baseline is certified too (for the table).
+    """
+    prob = spec.problem
+    order = [int(i) for i in np.argsort([e.power_w for e in fr], kind="stable")]
+    if not spec.robust.enabled:
+        return order[0], {"enabled": False, "note": "certification switched off ([robust] enabled = false)"}, {}
+    kw = dict(rho_kgm3=prob.flutter.rho, speed_max_mps=prob.flutter.v_max, settings=spec.robust)
+    cert = {"baseline": certified_flutter_speed(spec.design, spec.design.baseline, **kw)}
+    tried, done, pick = [], {}, None
+    for i in [j for j in order if free[j]][: spec.robust_max_designs]:
+        done[i] = r = certified_flutter_speed(spec.design, fr[i].x, **kw)
+        tried.append({"front_index": i, "power_w": fr[i].power_w, **r.to_dict()})
+        if progress:
+            print(f"certified flutter speed of front design {i}: "
+                  f"{'not certified' if not r.certified else format(r.certified_speed_mps, '.4g') + ' m/s'}")
+        if r.meets(prob.v_req) and r.pk_check_ok:
+            pick = i
+            break
+    if pick is None:
+        pick = order[0]
+    if pick in done:
+        cert["chosen"] = done[pick]
+    note = (f"front design {pick} is the least-power design whose certified flutter speed meets "
+            f"{prob.v_req} m/s" if "chosen" in cert and cert["chosen"].meets(prob.v_req) else
+            f"no front design among the {len(tried)} least-power ones has a certified flutter speed of "
+            f"{prob.v_req} m/s: the least-power design is shown")
+    return pick, {"enabled": True, "settings": spec.robust.to_dict(), "baseline": cert["baseline"].to_dict(),
+                  "front_designs_certified": tried, "chosen_front_index": pick, "note": note}, cert
 
 
 def _near_front(grad, fr, F, rtol: float = 0.01) -> dict:
