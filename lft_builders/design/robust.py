@@ -11,7 +11,8 @@ scaled by ``1 + p/100``, ``|p| <= stiffness_percent`` (and optionally the mass b
 returns
 
 * ``certified_speed_mps``: skewed D-G mu proves that no admissible parameter set flutters between
-  ``start`` and this speed (re-verified certificates; ``None`` when nothing could be certified);
+  ``certified_from_mps`` (``start_fraction`` of the nominal p-k speed) and this speed (re-verified
+  certificates; ``None`` when nothing could be certified);
 * ``reached_speed_mps``: the exact flutter speed of the worst parameter set found (verified on the
   directly built model).
 
@@ -73,9 +74,9 @@ class RobustSpeedSettings:
     mass_percent: float = 0.0
     n_modes: int = 4
     n_lags: int = 2
-    start_fraction: float = 0.8
+    start_fraction: float = 0.85
     top_fraction: float = 1.4
-    max_pieces: int = 6
+    max_pieces: int = 10
     dg_scalings: str = "diagonal"
     pk_rtol: float = 0.01
     n_strips: int = 30
@@ -108,7 +109,11 @@ class RobustFlutterSpeed:
     certified : bool
         A mu certificate (re-verified) proves ``certified_speed_mps``.
     certified_speed_mps : float or None
-        No admissible set flutters below it (``None``: not certified).
+        No admissible set flutters between ``certified_from_mps`` and this speed (``None``: not
+        certified).
+    certified_from_mps : float
+        Start of the certificate (``start_fraction`` times the nominal p-k speed; below it the
+        nominal model's p-k sweep found no flutter, which is not a certificate for the box).
     reached_speed_mps : float
         Exact flutter speed of the worst set found (an admissible set flutters there).
     nominal_pk_mps : float
@@ -128,6 +133,7 @@ class RobustFlutterSpeed:
 
     certified: bool
     certified_speed_mps: float | None
+    certified_from_mps: float
     reached_speed_mps: float
     nominal_pk_mps: float
     worst_case: dict
@@ -153,6 +159,7 @@ class RobustFlutterSpeed:
 
     def to_dict(self) -> dict:
         return {"certified": bool(self.certified), "certified_speed_mps": json_float(self.certified_speed_mps),
+                "certified_from_mps": json_float(self.certified_from_mps),
                 "reached_speed_mps": json_float(self.reached_speed_mps),
                 "nominal_pk_mps": json_float(self.nominal_pk_mps),
                 "worst_case_percent": {k: float(v) for k, v in self.worst_case.items()},
@@ -216,7 +223,7 @@ def certified_flutter_speed(design, x, *, rho_kgm3: float, speed_max_mps: float,
     v_nom = _pk_speed(mm, table, rho_kgm3, speeds)
 
     def fail(msg):
-        return RobustFlutterSpeed(False, None, np.nan if v_nom is None else v_nom,
+        return RobustFlutterSpeed(False, None, np.nan, np.nan if v_nom is None else v_nom,
                                   np.nan if v_nom is None else v_nom, {}, [], False, np.inf,
                                   time.perf_counter() - t0, msg, s.to_dict())
 
@@ -248,6 +255,6 @@ def certified_flutter_speed(design, x, *, rho_kgm3: float, speed_max_mps: float,
     lb = float(r.lower_bound) if cert else None
     ok = cert and all(c["speed_mps"] is None or c["speed_mps"] >= lb * (1 - s.pk_rtol) for c in corners)
     msg = r.message if cert else (r.message or f"the certificate did not reach beyond its start {lo:.4g} m/s")
-    return RobustFlutterSpeed(cert, lb, float(r.upper_bound), v_nom, dict(r.worst_case), corners, ok,
+    return RobustFlutterSpeed(cert, lb, lo, float(r.upper_bound), v_nom, dict(r.worst_case), corners, ok,
                               float(r.upper_bound) / lb - 1 if cert else np.inf, time.perf_counter() - t0,
                               msg, s.to_dict())
