@@ -89,6 +89,8 @@ class RobustSpeedSettings:
                   "max_pieces": int(self.max_pieces) == self.max_pieces and 1 <= self.max_pieces <= 50,
                   "pk_rtol": 0 <= self.pk_rtol < 0.2,
                   "n_strips": int(self.n_strips) == self.n_strips and 4 <= self.n_strips <= 400}
+        if not isinstance(self.enabled, bool):
+            raise ValueError(f"[robust] enabled = {self.enabled!r}: use true or false")
         if self.dg_scalings not in ("diagonal", "full"):
             raise ValueError(f"[robust] dg_scalings = {self.dg_scalings!r}: use 'diagonal' or 'full'")
         for key, ok in checks.items():

@@ -15,7 +15,7 @@ Layout (see ``examples/hale_flutter.toml``)::
     [optimise]      population, generations, seed, slsqp_maxiter, slsqp_starts
     [recheck]       n_modes, n_speeds, n_strips (the independent p-k re-check)
     [robust]        enabled, stiffness_percent, mass_percent, n_modes, n_lags, start_fraction,
-                    top_fraction, max_pieces, pk_rtol, n_strips, max_designs (the mu-certified
+                    top_fraction, max_pieces, dg_scalings, pk_rtol, n_strips, max_designs (the mu-certified
                     flutter speed of :mod:`lft_builders.design.robust`; default on, +-5 % stiffness)
 
 Examples
