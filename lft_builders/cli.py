@@ -331,9 +331,9 @@ def _cmd_margin(args) -> int:
 
 def _cmd_study(args) -> int:
     from lft_builders.cli_errors import EXIT_CHECKS_FAILED
+    from lft_builders.study.launch import run_from_args
     from lft_builders.study.output import check_destination
     from lft_builders.study.report import write_report
-    from lft_builders.study.runner import run_study
     from lft_builders.study.spec import load_study, load_toml
 
     data = load_toml(args.file)
@@ -356,7 +356,7 @@ def _cmd_study(args) -> int:
         return 0
     spec = load_study(args.file)  # validated before any computation
     with computing("study"):
-        res = run_study(spec, progress=_progress_enabled(args))
+        res, landed = run_from_args(spec, args)  # --workers / --scheduler / --resume / --verbose
     payload = {
         "report": None,
         "table3": res.table3,
@@ -367,8 +367,8 @@ def _cmd_study(args) -> int:
         "aero": res.aero,  # the aerodynamic method actually used
         "notes": list(res.notes),
     }
-    emit_then_write(lambda: write_report(res, args.out, force=args.force), payload, res.summary(), _emit,
-                    args.json)
+    emit_then_write(lambda: landed(write_report(res, args.out, force=args.force)), payload, res.summary(),
+                    _emit, args.json)
     return 0 if res.ok else EXIT_CHECKS_FAILED
 
 
@@ -448,6 +448,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("file", help="study file (TOML), e.g. examples/heavy_store.toml")
     s.add_argument("--out", help="output directory (gust studies: default <file>_report)")
     add_force_argument(s)
+    from lft_builders.study.launch import add_execution_arguments
+
+    add_execution_arguments(s)
     common(s)
     s.set_defaults(func=_cmd_study)
 

@@ -29,12 +29,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from mulft.execution import run_tasks
 from mulft.mu import mu
 from mulft.plant import default_frequency_grid, plant_blocks, plant_freqresp
 from mulft.serialize import json_float
 from mulft.sweep_batch import solve_points
 
-__all__ = ["MuSweep", "mu_sweep", "mu_solver"]
+__all__ = ["MuSweep", "mu_sweep", "mu_solver", "DEFAULT_CHUNKS"]
+
+DEFAULT_CHUNKS = 8
+"""Chunks of the frequency grid given to an executor when ``n_chunks`` is not set."""
 
 
 @dataclass
@@ -80,9 +84,14 @@ def _one_point(solver, m, structure, tol, warm, opts):
         return r
 
 
-def _run_chunk(args):
+def _run_chunk(args, bar=None):
     solver, ms, structure, tol, opts = args
-    return solve_points(mu_solver(solver), ms, structure, tol, opts, _one_point)
+    try:
+        return solve_points(mu_solver(solver), ms, structure, tol, opts, _one_point,
+                            on_done=None if bar is None else bar.update)
+    finally:
+        if bar is not None:
+            bar.close()
 
 
 @dataclass
@@ -162,6 +171,17 @@ class MuSweep:
             "structure": None if self.structure is None else self.structure.to_dict(),
         }
 
+    def to_dataset(self):
+        """The sweep as an ``xarray.Dataset`` on the ``frequency`` dimension (see
+        :func:`mulft.labelled.mu_sweep_dataset`; needs xarray)."""
+        from mulft.labelled import mu_sweep_dataset
+
+        return mu_sweep_dataset(self)
+
+    def to_dataframe(self):
+        """The sweep as a pandas DataFrame indexed by frequency [rad/s] (needs xarray)."""
+        return self.to_dataset().to_dataframe()
+
     def plot(self, ax=None, *, log=True):
         """Upper and lower bounds vs frequency (rad/s). Returns the axes."""
         import matplotlib.pyplot as plt
@@ -205,16 +225,21 @@ def mu_sweep(sys, omega=None, *, tol=1e-3, executor=None, progress=True, refine=
         dense near lightly damped poles).
     tol : float
         Relative gap target passed to the matrix solver.
-    executor : concurrent.futures.Executor, optional
-        Contiguous chunks of the grid are mapped over it (each chunk warm-starts internally).
-        Process pools need a picklable ``solver``. Default: serial.
-    progress : bool
-        tqdm progress bar (only when stderr is a terminal and tqdm is installed).
+    executor : executor, optional
+        Contiguous chunks of the grid are submitted to it (each chunk warm-starts internally) through
+        :func:`mulft.execution.run_tasks`: any object with ``submit`` (process pools,
+        ``distributed.Client.get_executor()``, MPI pools). Process pools need a picklable
+        ``solver``. Default: serial, one warm-started chain.
+    progress : bool, str or callable
+        tqdm progress bar (only when stderr is a terminal and tqdm is installed); with chunks,
+        any mode of :class:`mulft.execution.Progress`.
     refine : bool
         Bounded Brent search for the peak of the upper bound between the neighbouring grid points
         (and of the lower bound when its peak lies elsewhere); the points are added to the sweep.
     n_chunks : int, optional
-        Number of chunks for the executor (default ``4 * max_workers`` or 8).
+        Number of contiguous chunks of the grid (default: 1 without an executor, else
+        :data:`DEFAULT_CHUNKS`). The result depends on the chunks, not on the executor: a serial
+        run with the same ``n_chunks`` gives the same bounds bit for bit.
     solver : callable, optional
         ``solver(M, structure, tol=, warm_start=, **mu_options) -> MuResult``; default
         :func:`mulft.mu`.
@@ -237,27 +262,24 @@ def mu_sweep(sys, omega=None, *, tol=1e-3, executor=None, progress=True, refine=
         raise ValueError(f"tol must be positive, got {tol!r}")
     ms = plant_freqresp(a, b_w, c_z, d_zw, omega)
     t0 = time.perf_counter()
-    if executor is None:
-        chunks = [ms]
+    if executor is None and n_chunks is None:
+        chunks = [ms]  # one warm-started chain over the whole grid
     else:
-        workers = getattr(executor, "_max_workers", None) or 2
-        k = int(n_chunks or 4 * workers)
+        # the chunking depends on n_chunks only (never on the executor or its worker count), so a
+        # run on any backend equals the serial run with the same n_chunks, bit for bit
+        k = int(n_chunks or DEFAULT_CHUNKS)
+        if k < 1:
+            raise ValueError(f"n_chunks must be >= 1, got {n_chunks!r}")
         chunks = [c for c in np.array_split(ms, min(k, len(ms))) if len(c)]
-    bar = _progress(len(omega), progress)
+    jobs = [(solver, c, st, tol, mu_options) for c in chunks]
+    bar = progress if callable(progress) or progress in ("log", "bar") else (
+        "auto" if progress and len(chunks) > 1 else None)
     results = []
-    try:
-        if executor is None:
-            results = solve_points(mu_solver(solver), ms, st, tol, mu_options, _one_point,
-                                   on_done=None if bar is None else bar.update)
-        else:
-            jobs = [(solver, c, st, tol, mu_options) for c in chunks]
-            for out in executor.map(_run_chunk, jobs):
-                results.extend(out)
-                if bar is not None:
-                    bar.update(len(out))
-    finally:
-        if bar is not None:
-            bar.close()
+    if len(chunks) == 1 and executor is None:
+        results = _run_chunk(jobs[0], _progress(len(omega), progress))
+    else:
+        for out in run_tasks(_run_chunk, jobs, executor=executor, progress=bar, desc="mu sweep chunks"):
+            results.extend(out)
     t_grid = time.perf_counter() - t0
     sw = MuSweep(omega, np.array([float(r.upper) for r in results]),
                  np.array([float(r.lower) for r in results]), results, st)

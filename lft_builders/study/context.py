@@ -56,6 +56,21 @@ class StudyContext:
         self.entry = case_entry(spec.case) if user is None else user.case_entry()
         self._cases = {}
         self.aero = None  # {"requested", "used", "source", "fallback"} once a case with an aero choice is built
+        self._memo = {}
+
+    def memo(self, key, build):
+        """``build()`` once per ``key``: derived models that are pure functions of the key and the spec.
+
+        Parameters
+        ----------
+        key : hashable
+            What the model depends on besides the study (e.g. a segment and an altitude).
+        build : callable
+            ``build() -> object``, called on the first request only.
+        """
+        if key not in self._memo:
+            self._memo[key] = build()
+        return self._memo[key]
 
     def condition(self, altitude_m=None) -> FlightCondition:
         """Condition (zero airspeed) at ``altitude_m`` [m] (default: the study's altitude).

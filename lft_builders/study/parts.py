@@ -185,7 +185,7 @@ def p_method_mach(ctx, case, structural, values, altitude_m=None, base=None):
     return None if fp is None else fp.speed_mps / ctx.condition(alt).speed_of_sound_mps
 
 
-def robust_bounds(ctx: StudyContext, *, altitude_m=None, progress: bool = False) -> list[RobustRow]:
+def robust_bounds(ctx: StudyContext, *, altitude_m=None, progress: bool = False, states=None) -> list[RobustRow]:
     """Table-3 rows: per state, lowest and highest robust match-point flutter Mach.
 
     Parameters
@@ -196,6 +196,9 @@ def robust_bounds(ctx: StudyContext, *, altitude_m=None, progress: bool = False)
         Geometric altitude [m] (default: the study's).
     progress : bool
         tqdm progress bar over the rows.
+    states : sequence of float, optional
+        Only the rows of these fuel states [lb per tank] (default: the study's; one row at a time is
+        how :func:`lft_builders.study.runner.run_study` spreads the rows over an executor).
 
     Returns
     -------
@@ -208,7 +211,8 @@ def robust_bounds(ctx: StudyContext, *, altitude_m=None, progress: bool = False)
 
     alt = ctx.altitude(altitude_m)
     r = ctx.spec.robust
-    states = list(r.fuel_lb) if ctx.entry.has_fuel else [None]
+    if states is None:
+        states = list(r.fuel_lb) if ctx.entry.has_fuel else [None]
     rows = []
     for fuel in progress_iter(states, len(states), "robust rows", progress):
         t0 = time.perf_counter()
@@ -286,7 +290,8 @@ def robust_bounds(ctx: StudyContext, *, altitude_m=None, progress: bool = False)
 # ------------------------------------------------------------------------------ fuel sweep (Fig. 9)
 
 
-def fuel_sweep(ctx: StudyContext, *, altitude_m=None, lft: bool = True, progress: bool = False) -> FuelFlutterSweep:
+def fuel_sweep(ctx: StudyContext, *, altitude_m=None, lft: bool = True, progress: bool = False,
+               fuels=None) -> FuelFlutterSweep:
     """Fig. 9: flutter Mach vs fuel per tank by the fuel-mass LFT, the p-method and p-k.
 
     Parameters
@@ -299,6 +304,9 @@ def fuel_sweep(ctx: StudyContext, *, altitude_m=None, lft: bool = True, progress
         Also the exact crossing of the fuel-mass Mach LFT (False: classical methods only).
     progress : bool
         tqdm progress bar over the fuel states.
+    fuels : sequence of float, optional
+        Only these fuel states [lb per tank] (default: the study's sweep; one point at a time is
+        how :func:`lft_builders.study.runner.run_study` spreads the sweep over an executor).
 
     Returns
     -------
@@ -313,8 +321,7 @@ def fuel_sweep(ctx: StudyContext, *, altitude_m=None, lft: bool = True, progress
     a_mps = ctx.condition(alt).speed_of_sound_mps
     fuel_model = ctx.entry.fuel
     t0 = time.perf_counter()
-    fuels = ctx.spec.fuel_sweep_lb
-    lfts = {}
+    fuels = ctx.spec.fuel_sweep_lb if fuels is None else list(fuels)
     lm, pm, pkm, basis, labels = [], [], [], [], []
     top = None
     for f in progress_iter(fuels, len(fuels), "fuel sweep", progress):
@@ -340,19 +347,12 @@ def fuel_sweep(ctx: StudyContext, *, altitude_m=None, lft: bool = True, progress
         if not lft:
             lm.append(np.nan)
             continue
-        if b not in lfts:
+        def segment_lft(b=b, s_lo=s_lo, s_hi=s_hi):
             bc = ctx.case(b)
-            seg_nom = b
-            fp_ = mass_parameter(
-                "fuel",
-                bc.fuel_mass_sensitivity(),
-                s_lo,
-                s_hi,
-                seg_nom,
-                unit="lb",
-            )
-            lfts[b] = ctx.mach_lft(bc, [fp_], altitude_m=alt)
-        flt = lfts[b]
+            fp_ = mass_parameter("fuel", bc.fuel_mass_sensitivity(), s_lo, s_hi, b, unit="lb")
+            return ctx.mach_lft(bc, [fp_], altitude_m=alt)
+
+        flt = ctx.memo(("fuel-segment Mach LFT", b, s_lo, s_hi, alt), segment_lft)
         try:
             m = nominal_margin(flt, structural={"fuel": f}, start=top[0])
             v = np.nan if m.point is None else m.point.value

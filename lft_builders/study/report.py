@@ -282,7 +282,8 @@ def write_report(result, out_dir, *, force: bool = False) -> dict:
     Returns
     -------
     dict
-        ``{"report": path, "csv": [...], "png": [...]}`` of the files written (final paths).
+        ``{"report": path, "csv": [...], "png": [...], "netcdf": path or None}`` of the files
+        written (final paths; ``study.nc`` when xarray is installed).
     """
     from lft_builders.study.output import staged_report
 
@@ -377,4 +378,7 @@ def _write_files(result, data, out: Path) -> dict:
         f = result.user_model.write(out)
         csvs += f["csv"]
         pngs += f["png"]
-    return {"report": str(rp), "csv": csvs, "png": pngs}
+    from lft_builders.study.labelled import write_study_netcdf
+
+    netcdf = write_study_netcdf(result, out)  # study.nc, the labelled Dataset (None without xarray)
+    return {"report": str(rp), "csv": csvs, "png": pngs, "netcdf": netcdf}

@@ -42,10 +42,13 @@ import numpy as np
 
 from lft_builders.atmosphere import KNOT_MPS
 from lft_builders.study.blas import blas_thread_limit
-from lft_builders.study.context import StudyContext, structural_parameters
+from lft_builders.study.context import StudyContext
 from lft_builders.cases.heavy_store.sweep import FuelFlutterSweep
 from lft_builders.study.parts import fuel_sweep, robust_bounds
 from lft_builders.study.spec import StudySpec, load_study
+from lft_builders.study.tasks import (merge_fuel_sweeps, mu_at_critical, study_namespace, study_tasks,
+                                      worker_context)
+from mulft.execution import run_tasks
 from mulft.serialize import json_float
 
 __all__ = [
@@ -53,6 +56,7 @@ __all__ = [
     "NominalComparison",
     "run_study",
     "nominal_comparison",
+    "StudyTask",
 ]
 
 
@@ -284,6 +288,19 @@ class StudyResult:
             "timings_s": dict(self.timings_s),
         }
 
+    def to_dataset(self):
+        """All numbers as one ``xarray.Dataset`` (dimensions state x side, fuel, frequency, ...; see
+        :func:`lft_builders.study.labelled.study_dataset`; needs xarray)."""
+        from lft_builders.study.labelled import study_dataset
+
+        return study_dataset(self)
+
+    def to_dataframe(self):
+        """Table 3 as a pandas DataFrame indexed by (state, side)."""
+        from lft_builders.study.labelled import table3_frame
+
+        return table3_frame(self)
+
     def checks(self) -> list[dict]:
         out = []
         for r in self.robust or []:
@@ -302,46 +319,15 @@ class StudyResult:
         return summary_text(self)
 
 
-def _mu_at_critical(ctx, row) -> dict | None:
-    """mu (structural blocks) vs frequency with the Mach block closed at the lowest robust Mach."""
-    from mulft.plant import close_blocks
-    from mulft.sweep import mu_sweep
-
-    case = ctx.case(row.fuel_lb)
-    structural, _ = structural_parameters(ctx.spec.robust, case, row.fuel_lb)
-    flt = ctx.mach_lft(case, structural)
-    pt = row.lowest.point
-    if pt is None:
-        return None
-    p = flt.parameters[flt.flight]
-    # a hair below the critical Mach: the nominal-parameter system is stable, mu peaks near 1
-    mach = pt.value
-    s = flt.system
-    a, b, c, d, st = close_blocks(
-        s.a, s.b_w, s.c_z, s.d_zw, s.structure, {flt.flight: (mach - p.center) / p.radius}
-    )
-    w0 = pt.omega_rad_s
-    n = ctx.spec.robust.mu_points
-    omega = np.unique(np.concatenate([np.linspace(0.6 * w0, 1.4 * w0, n), [w0]]))
-    sw = mu_sweep((a, b, c, d, st), omega, progress=False, refine=False, lmi=False, tol=1e-2)
-    return {
-        "mach": float(mach),
-        "state": row.state,
-        "omega_rad_s": sw.omega.tolist(),
-        "frequency_hz": (sw.omega / (2 * np.pi)).tolist(),
-        "mu_upper": [json_float(x, inf_as=None) for x in sw.upper],
-        "mu_lower": [json_float(x, inf_as=None) for x in sw.lower],
-        "flutter_omega_rad_s": w0,
-    }
-
-
 def run_study(
     spec,
     *,
     parts=("nominal", "robust", "fuel_sweep", "mu"),
-    progress: bool = False,
+    progress=False,
     lft: bool = True,
     blas_threads: int | None = 1,
+    executor=None,
+    store=None,
 ) -> StudyResult:
     """Run a study (a :class:`StudySpec` or a path to a TOML study file).
 
@@ -350,15 +336,25 @@ def run_study(
     spec : StudySpec or str or Path
     parts : sequence of {"nominal", "robust", "fuel_sweep", "mu"}
         What to compute (parts the study does not request are skipped).
-    progress : bool
-        tqdm progress bars on the long loops.
+    progress : bool, str or callable
+        Progress of the study's tasks (see :class:`mulft.execution.Progress`: a tqdm bar, log
+        lines of the ``mulft.execution`` logger, or a callback).
     lft : bool
         Also the LFT-based numbers of the nominal table and the fuel sweep (False: classical only).
     blas_threads : int or None
         Threads of the OpenBLAS libraries while the study runs (restored afterwards; see
         :func:`blas_thread_limit`). The study's matrices are small (tens to a few hundred rows),
         where BLAS threads only add synchronisation: 1 (default) ran the heavy-store study's mu
-        sweep 5x faster on a loaded 2-core machine. None: leave the libraries alone.
+        sweep 5x faster on a loaded 2-core machine. None: leave the libraries alone. Worker
+        processes use the same limit, so their numbers equal the serial run's.
+    executor : executor, optional
+        Where the study's tasks (nominal comparison, each robust row, each fuel-sweep point, the mu
+        picture) run: anything :func:`mulft.execution.run_tasks` accepts (a process pool, a
+        ``distributed.Client`` or its ``get_executor()``, see :func:`mulft.execution.executor_from`).
+        None: serially in this process. The result is the same either way.
+    store : mulft.execution.TaskStore, optional
+        Finished tasks are written to it as they complete and taken from it when present
+        (resuming an interrupted run; its namespace should be :func:`study_namespace`).
 
     Returns
     -------
@@ -371,8 +367,7 @@ def run_study(
         raise ValueError(f"unknown study part(s) {bad}")
     if blas_threads is not None and (not isinstance(blas_threads, (int, np.integer)) or blas_threads < 1):
         raise ValueError(f"blas_threads must be None or an integer >= 1, got {blas_threads!r}")
-    with blas_thread_limit(blas_threads):
-        return _run_study(spec, parts, progress, lft)
+    return _run_study(spec, parts, progress, lft, executor, store, blas_threads)
 
 
 def _check_against_model(spec, case):
@@ -397,49 +392,103 @@ def _check_against_model(spec, case):
         raise StudyFileError(f"{Path(spec.source).name}: {exc}" if spec.source else str(exc)) from None
 
 
-def _run_study(spec, parts, progress, lft):
+class StudyTask:
+    """One task of a study (a picklable callable for :func:`mulft.execution.run_tasks`).
+
+    In this process it uses the runner's :class:`StudyContext` (its models are shared with the
+    other parts); in a worker process it builds its own once (:func:`worker_context`). Every task runs
+    under the same BLAS thread limit, so its numbers do not depend on where it ran.
+
+    Parameters
+    ----------
+    ctx : StudyContext
+        The study context of the calling process (not sent to workers).
+    namespace : str
+        :func:`study_namespace` of the run.
+    lft : bool
+        LFT-based numbers on or off.
+    blas_threads : int or None
+        See :func:`run_study`.
+    """
+
+    def __init__(self, ctx, namespace, lft, blas_threads):
+        self.ctx, self.spec, self.namespace = ctx, ctx.spec, namespace
+        self.lft, self.blas_threads = lft, blas_threads
+
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state["ctx"] = None
+        return state
+
+    def __call__(self, task):
+        """``(result, notes, seconds)`` of one task (coordinates from :func:`study_tasks`)."""
+        ctx = self.ctx if self.ctx is not None else worker_context(self.spec, self.namespace)
+        t0 = time.perf_counter()
+        notes = []
+        with blas_thread_limit(self.blas_threads):
+            part = task[0]
+            if part == "nominal":
+                try:
+                    res = nominal_comparison(ctx, lft=self.lft)
+                except ValueError as exc:  # a user model unstable at low q: the q-LFT rows cannot start
+                    if self.spec.user_model is None or not self.lft:
+                        raise
+                    notes.append(f"nominal q-LFT rows skipped: {exc}")
+                    res = nominal_comparison(ctx, lft=False)
+            elif part == "robust":
+                res = robust_bounds(ctx, states=[task[1]])[0]
+            elif part == "fuel_sweep":
+                res = fuel_sweep(ctx, lft=self.lft, fuels=[task[1]])
+            elif part == "mu":
+                try:
+                    res = mu_at_critical(ctx, task[1])
+                except Exception as exc:  # the picture is optional; say why it is missing
+                    res = {"error": f"{type(exc).__name__}: {exc}"}
+            else:
+                raise ValueError(f"unknown study task {task!r}")
+        return res, notes, time.perf_counter() - t0
+
+
+def _run_study(spec, parts, progress, lft, executor, store, blas_threads):
     ctx = StudyContext(spec)
     out = StudyResult(spec)
     t = {}
     t0 = time.perf_counter()
-    _check_against_model(spec, ctx.case(ctx.nominal_fuel()))
+    with blas_thread_limit(blas_threads):
+        _check_against_model(spec, ctx.case(ctx.nominal_fuel()))
     out.aero = ctx.aero
     if ctx.aero and ctx.aero["fallback"]:
         out.notes.append(ctx.aero["fallback"])
     t["models"] = time.perf_counter() - t0
-    if "nominal" in parts:
-        t1 = time.perf_counter()
-        try:
-            out.nominal = nominal_comparison(ctx, lft=lft)
-        except ValueError as exc:  # a user model unstable at low q: the q-LFT rows cannot start
-            if spec.user_model is None or not lft:
-                raise
-            out.notes.append(f"nominal q-LFT rows skipped: {exc}")
-            out.nominal = nominal_comparison(ctx, lft=False)
-        t["nominal"] = time.perf_counter() - t1
+    ns = study_namespace(spec, parts, lft)
+    run = StudyTask(ctx, ns, lft, blas_threads)
+    tasks = study_tasks(ctx, parts)
+    done = run_tasks(run, tasks, executor=executor, keys=tasks, store=store, progress=progress,
+                     desc="study tasks")
+    by_part = {}
+    for task, (res, notes, dt) in zip(tasks, done):
+        by_part.setdefault(task[0], []).append(res)
+        out.notes += notes
+        t[task[0]] = t.get(task[0], 0.0) + dt
+    if "nominal" in by_part:
+        out.nominal = by_part["nominal"][0]
     if spec.user_model is not None:
         from lft_builders.study.user_parts import user_model_part
 
         t1 = time.perf_counter()
-        out.user_model = user_model_part(ctx) if "robust" in parts or "nominal" in parts else None
+        with blas_thread_limit(blas_threads):
+            out.user_model = user_model_part(ctx) if "robust" in parts or "nominal" in parts else None
         t["user_model"] = time.perf_counter() - t1
-    if "robust" in parts and spec.robust is not None and (spec.user_model is None or ctx.case(None).has_mach):
-        t1 = time.perf_counter()
-        out.robust = robust_bounds(ctx, progress=progress)
-        t["robust"] = time.perf_counter() - t1
+    if "robust" in by_part:
+        out.robust = by_part["robust"]
         if "mu" in parts and out.robust and spec.robust.mu_points > 0:
-            t1 = time.perf_counter()
-            try:
-                out.mu_at_critical = _mu_at_critical(
-                    ctx, min(out.robust, key=lambda r: r.lowest.point.value if r.lowest.point else np.inf)
-                )
-            except Exception as exc:  # the picture is optional; say why it is missing
-                out.mu_at_critical = {"error": f"{type(exc).__name__}: {exc}"}
-            t["mu"] = time.perf_counter() - t1
-    if "fuel_sweep" in parts and spec.fuel_sweep_lb:
-        t1 = time.perf_counter()
-        out.fuel_sweep = fuel_sweep(ctx, lft=lft, progress=progress)
-        t["fuel_sweep"] = time.perf_counter() - t1
+            row = min(out.robust, key=lambda r: r.lowest.point.value if r.lowest.point else np.inf)
+            (res, _, dt), = run_tasks(run, [["mu", row]], executor=executor, keys=[["mu", row.state]],
+                                      store=store, desc="mu at the critical Mach")
+            out.mu_at_critical = res
+            t["mu"] = dt
+    if "fuel_sweep" in by_part:
+        out.fuel_sweep = merge_fuel_sweeps(by_part["fuel_sweep"])
     t["total"] = time.perf_counter() - t0
     out.timings_s = t
     return out

@@ -128,6 +128,27 @@ class FuelFlutterSweep:
             d["notes"] = {k: str(v) for k, v in self.notes.items()}
         return d
 
+    def to_dataset(self):
+        """The sweep as an ``xarray.Dataset`` on the ``fuel`` dimension [lb per tank] (needs xarray).
+
+        Variables: the computed flutter-Mach columns (NaN: stable up to ``mach_range[1]``), the
+        compartment ``label``, ``basis_lb`` and the p-k details when present.
+        """
+        from mulft.labelled import dataset_from_columns
+
+        cols = {"label": (("fuel",), list(self.labels))}
+        for key in ("lft_mach", "p_method_mach", "pk_mach", "basis_lb", "frequency_hz", "unstable_at_start"):
+            if getattr(self, key) is not None:
+                cols[key] = (("fuel",), np.asarray(getattr(self, key)))
+        if self.mode_kind is not None:
+            cols["mode_kind"] = (("fuel",), list(self.mode_kind))
+        attrs = {"mach_range": list(self.mach_range), "altitude_m": float(self.altitude_m),
+                 "full_fuel_lb": float(self.full_fuel_lb)}
+        if self.aero_source is not None:
+            attrs["aero_source"] = self.aero_source
+        return dataset_from_columns({"fuel": np.asarray(self.fuel_lb, float)}, cols, attrs=attrs,
+                                    units={"fuel": "lb", "basis_lb": "lb", "frequency_hz": "Hz"})
+
     def plot(self, ax=None):
         """Flutter Mach vs fuel drained from FFF (the paper's Fig. 9 axes), one line per computed column.
 
