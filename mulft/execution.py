@@ -339,7 +339,7 @@ def _finish(store, key, value, bar):
 
 
 @contextlib.contextmanager
-def executor_from(workers=None, scheduler=None, *, backend="auto"):
+def executor_from(workers=None, scheduler=None, *, backend="auto", timeout_s: float = 20.0):
     """An executor for ``workers`` local processes or a running dask scheduler, closed on exit.
 
     Parameters
@@ -352,6 +352,8 @@ def executor_from(workers=None, scheduler=None, *, backend="auto"):
         Local workers as a ``distributed.LocalCluster`` (one thread per worker process) or a
         :class:`concurrent.futures.ProcessPoolExecutor`; ``"auto"``: dask when
         ``dask.distributed`` is installed.
+    timeout_s : float
+        Seconds to wait for the scheduler to answer.
 
     Yields
     ------
@@ -365,8 +367,8 @@ def executor_from(workers=None, scheduler=None, *, backend="auto"):
             raise ValueError(f"scheduler must be an address like tcp://HOST:PORT, got {scheduler!r}")
         Client = _distributed("--scheduler").Client
         try:
-            client = Client(scheduler, timeout=30)
-        except OSError as exc:
+            client = Client(scheduler, timeout=timeout_s)
+        except (OSError, TimeoutError) as exc:
             raise OSError(f"cannot connect to the dask scheduler at {scheduler}: {exc}") from exc
         try:
             yield client.get_executor()
@@ -388,7 +390,7 @@ def executor_from(workers=None, scheduler=None, *, backend="auto"):
         return
     d = _distributed("workers")
     cluster = d.LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True,
-                             dashboard_address=None)
+                             dashboard_address=":0")
     client = d.Client(cluster)
     try:
         yield client.get_executor()

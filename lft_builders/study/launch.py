@@ -68,6 +68,7 @@ def _configure_logging(args) -> None:
             h = logging.StreamHandler(sys.stderr)
             h.setFormatter(logging.Formatter("%(asctime)s %(name)s: %(message)s", "%H:%M:%S"))
             lg.addHandler(h)
+            lg.propagate = False  # one line per message, whatever the root logger does
 
 
 def task_folder(out) -> Path:
