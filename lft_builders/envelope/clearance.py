@@ -144,9 +144,15 @@ def _entry(kind, value, line, envelope):
             "hump": c.restabilises_eas_mps, "n_crossings": len(line.crossings)}
 
 
+def _line(kind, value, eas, modal, table, opts):
+    """One altitude or Mach line (a task of :func:`clear_mass_case`)."""
+    f = altitude_line if kind == "altitude" else mach_line
+    return f(modal, table, value, eas, **opts)
+
+
 def clear_mass_case(name, modal, table, envelope, *, altitudes_m, machs, eas_mps, label: str = "",
                     method: str = "pk", rfa=None, rigid_share: float = RIGID_SHARE, robust=None,
-                    **kw) -> MassCaseClearance:
+                    executor=None, progress=None, **kw) -> MassCaseClearance:
     """Clear one mass case over the enlarged envelope.
 
     Parameters
@@ -170,6 +176,11 @@ def clear_mass_case(name, modal, table, envelope, *, altitudes_m, machs, eas_mps
         BFF threshold.
     robust : RobustBand, optional
         Robust band of this mass case (pass/fail on its certified bounds).
+    executor : executor, optional
+        Where the lines run (one task per altitude or Mach line, see
+        :func:`mulft.execution.run_tasks`; None: serially). The result does not depend on it.
+    progress : bool, str or callable, optional
+        Progress of the lines (:class:`mulft.execution.Progress`).
     **kw
         Passed to the solver.
 
@@ -177,16 +188,20 @@ def clear_mass_case(name, modal, table, envelope, *, altitudes_m, machs, eas_mps
     -------
     MassCaseClearance
     """
+    from mulft.execution import run_tasks
+
     eas = np.asarray(eas_mps, dtype=float)
-    alines = [altitude_line(modal, table, h, eas, method=method, rfa=rfa, rigid_share=rigid_share, **kw)
-              for h in altitudes_m]
-    mlines = []
+    opts = dict(method=method, rfa=rfa, rigid_share=rigid_share, **kw)
+    tasks = [("altitude", h, eas, modal, table, opts) for h in altitudes_m]
     for m in machs:
         lo = float(airspeed.mach_to_eas(m, 80000.0))
         hi = float(airspeed.mach_to_eas(m, -4990.0))
         e = eas[(eas > lo) & (eas < hi)]
         if e.size >= 3:
-            mlines.append(mach_line(modal, table, m, e, method=method, rfa=rfa, rigid_share=rigid_share, **kw))
+            tasks.append(("mach", m, e, modal, table, opts))
+    lines = run_tasks(_line, tasks, executor=executor, progress=progress, desc=f"envelope lines {name}",
+                      star=True)
+    alines, mlines = lines[:len(altitudes_m)], lines[len(altitudes_m):]
     margins = [_entry("altitude", float(h), ln, envelope) for h, ln in zip(altitudes_m, alines)]
     margins += [_entry("mach", float(ln.value), ln, envelope) for ln in mlines]
     rated = [m for m in margins if m["margin_pct"] is not None]

@@ -42,6 +42,7 @@ box: the independent cross-check that the robust bound is never optimistic.
 
 from __future__ import annotations
 
+import logging
 import time
 from dataclasses import dataclass, field
 
@@ -56,6 +57,8 @@ from lft_builders.robust.certificates import (
     certify_stable_from,
 )
 from mulft.real.boxes import guarded_cover
+
+logger = logging.getLogger(__name__)  # stage lines (search, p-method, certificate) at INFO
 
 __all__ = ["RobustFlutterMargin", "robust_flutter_margin", "robust_flutter_range"]
 
@@ -236,6 +239,8 @@ def robust_flutter_margin(flt, *, side: str = "lowest", start: float | None = No
     sign = 1.0 if side == "lowest" else -1.0
     x, (value, point), evals = search_extreme(evaluator, start, sign, max_evals, xtol, screen=screen)
     times = {"search": time.perf_counter() - t0}
+    logger.info("%s robust %s: worst-case search done, %s = %.6g (%d evaluations, %.1f s)", side, flt.flight,
+             flt.flight, value, len(evals), times["search"])
     wc_norm = dict(zip(names, x.tolist()))
     wc = {n: flt.physical({n: xi})[n] for n, xi in wc_norm.items()}
     pm = None
@@ -249,6 +254,8 @@ def robust_flutter_margin(flt, *, side: str = "lowest", start: float | None = No
         lower = start
         if certify and np.isfinite(value) and value > start:
             t1 = time.perf_counter()
+            logger.info("lowest robust %s: certifying the lower bound (skewed D-G mu) from %.6g to %.6g",
+                     flt.flight, start, value)
             try:
                 opts = {k: v for k, v in (mu_options or {}).items()
                         if k != "max_boxes" or (mu_options or {}).get("method") == "boxes"}
@@ -277,12 +284,15 @@ def robust_flutter_margin(flt, *, side: str = "lowest", start: float | None = No
             except Exception as exc:  # pragma: no cover - engine failure is reported, not hidden
                 msg = f"mu certification failed: {type(exc).__name__}: {exc}"
             times["certify"] = time.perf_counter() - t1
+            logger.info("lowest robust %s: %s (%.1f s)", flt.flight,
+                     f"certified >= {lower:.6g}" if certified else f"not certified: {msg}", times["certify"])
     else:
         lower, upper = value, np.inf
         msg = ("highest flutter value: lower bound reached by an admissible set (verified), "
                "upper bound not certified")
         if certify and point is not None and np.isfinite(value):
             t1 = time.perf_counter()
+            logger.info("highest robust %s: certifying the upper bound at %.6g", flt.flight, value)
             try:
                 kw = {k: v for k, v in (mu_options or {}).items() if k in ("max_boxes", "max_solves")}
                 cert, log = certify_highest(flt, value, **kw)
