@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import time
 
 import numpy as np
@@ -94,10 +95,37 @@ def grid(case, n):
     return [(case, float(x), float(a)) for x in xs for a in alts][:n]
 
 
-def timed(label, fn):
-    w0, c0 = time.perf_counter(), time.process_time()
+def cpu_s():
+    """CPU seconds (user + sys) of this process and of its finished child processes (workers)."""
+    me, ch = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + ch.ru_utime + ch.ru_stime
+
+
+def timed(fn):
+    """``(fn(), wall s, CPU s)``; the CPU includes workers that exit inside ``fn``."""
+    w0, c0 = time.perf_counter(), cpu_s()
     out = fn()
-    return out, time.perf_counter() - w0, time.process_time() - c0
+    return out, time.perf_counter() - w0, cpu_s() - c0
+
+
+def _pool(tasks, nw):
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(nw) as ex:
+        return run_tasks(margin_task, tasks, executor=ex, star=True)
+
+
+def _dask(tasks, nw, out):
+    import distributed
+
+    t0 = time.perf_counter()
+    with distributed.LocalCluster(n_workers=nw, threads_per_worker=1, processes=True,
+                                  dashboard_address=":0") as lc, distributed.Client(lc) as client:
+        out["start_s"] = time.perf_counter() - t0
+        t1 = time.perf_counter()
+        res = run_tasks(margin_task, tasks, executor=client, star=True)
+        out["run_s"] = time.perf_counter() - t1
+    return res
 
 
 def main(argv=None):
@@ -110,39 +138,32 @@ def main(argv=None):
     nw = args.workers
     print(f"{len(tasks)} match-point margins, case {args.case}, {nw} workers; load {os.getloadavg()}")
 
-    ref, w_s, c_s = timed("serial", lambda: run_tasks(margin_task, tasks, star=True))
-    print(f"serial        : wall {w_s:8.2f} s, CPU {c_s:8.2f} s, {w_s / len(tasks):.4f} s/task "
+    ref, w_s, c_s = timed(lambda: run_tasks(margin_task, tasks, star=True))
+    print(f"serial        : wall {w_s:8.2f} s, CPU {c_s:8.2f} s, {c_s / len(tasks) * 1e3:.1f} ms CPU/task "
           "(includes building the models once)")
-
-    from concurrent.futures import ProcessPoolExecutor
-
     rows = []
-    with ProcessPoolExecutor(nw) as ex:
-        pool, w_p, _ = timed("pool", lambda: run_tasks(margin_task, tasks, executor=ex, star=True))
-    rows.append(("process pool", pool, w_p))
+    pool, w_p, c_p = timed(lambda: _pool(tasks, nw))
+    rows.append(("process pool", pool, w_p, c_p))
     try:
-        import distributed
+        import distributed  # noqa: F401
     except ImportError:
         print("dask.distributed not installed: LocalCluster skipped")
     else:
-        t0 = time.perf_counter()
-        with distributed.LocalCluster(n_workers=nw, threads_per_worker=1, processes=True,
-                                      dashboard_address=":0") as lc, distributed.Client(lc) as client:
-            t_start = time.perf_counter() - t0
-            dask_res, w_d, _ = timed("dask", lambda: run_tasks(margin_task, tasks, executor=client, star=True))
-        rows.append((f"LocalCluster ({t_start:.1f} s to start)", dask_res, w_d))
-    for label, res, w in rows:
+        info = {}
+        dres, w_d, c_d = timed(lambda: _dask(tasks, nw, info))
+        label = f"LocalCluster (start {info['start_s']:.1f} s, run {info['run_s']:.1f} s)"
+        rows.append((label, dres, w_d, c_d))
+    for label, res, w, c in rows:
         same = np.array_equal(np.array(res), np.array(ref), equal_nan=True)
-        over = (nw * w - w_s) / len(tasks)
-        print(f"{label:<28}: wall {w:8.2f} s, speed-up {w_s / w:5.2f}x, overhead {over * 1e3:8.1f} ms/task, "
-              f"bit-identical to serial: {same}")
-    per = w_s / len(tasks)
+        print(f"{label:<44}: wall {w:8.2f} s (speed-up {w_s / w:5.2f}x), CPU {c:8.2f} s, "
+              f"CPU overhead {(c - c_s) / len(tasks) * 1e3:7.1f} ms/task, bit-identical: {same}")
+    per = c_s / len(tasks)
+    over = max(0.0, (rows[-1][3] - c_s) / len(tasks))
     print(f"load after: {os.getloadavg()}")
-    print("projected 1000-solve envelope clearance (7 Mach x 15 altitudes x 5 masses x 2 sides), "
-          f"{per:.2f} s per solve as measured serially:")
+    print("projected 1000-solve envelope clearance (7 Mach x 15 altitudes x 5 masses x 2 sides) from "
+          f"the CPU cost, {per:.3f} s per solve + {over * 1e3:.0f} ms overhead per task, on free cores:")
     for n in (1, 2, 8, 32, 128):
-        print(f"  {n:4d} workers: {1000 * per / n / 60:8.2f} min (ideal; + start-up and "
-              f"{max(0.0, (nw * rows[-1][2] - w_s) / len(tasks)) * 1000 / n:.1f} s overhead)")
+        print(f"  {n:4d} workers: {1000 * (per + over) / n / 60:8.2f} min (+ cluster start-up)")
 
 
 if __name__ == "__main__":

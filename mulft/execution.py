@@ -204,7 +204,8 @@ class Progress:
         elif mode == "log":
             self._log = True
         elif mode not in (None, False):
-            raise ValueError(f"progress must be None, a bool, 'auto', 'bar', 'log' or a callable, got {mode!r}")
+            raise ValueError("progress must be None, a bool, 'auto', 'bar', 'log' or a callable, "
+                             f"got {mode!r}")
 
     def update(self, key=None, skipped: bool = False) -> None:
         """One more task finished (``skipped``: taken from a task store).

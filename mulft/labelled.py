@@ -34,7 +34,8 @@ def require_xarray():
     try:
         import xarray
     except ImportError as exc:
-        raise ImportError("labelled results need xarray: pip install 'mulft[distributed]' (or xarray)") from exc
+        raise ImportError("labelled results need xarray: pip install 'mulft[distributed]' "
+                          "(or xarray)") from exc
     return xarray
 
 

@@ -48,15 +48,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from mulft.serialize import json_float
-
-from lft_builders.robust.evaluator import FlutterEvaluator, search_extreme
-from lft_builders.robust.nominal import MarginPoint, p_method_scan
 from lft_builders.robust.certificates import (
     certify_highest,
     certify_stable_from,
 )
+from lft_builders.robust.evaluator import FlutterEvaluator, search_extreme
+from lft_builders.robust.nominal import MarginPoint, p_method_scan
 from mulft.real.boxes import guarded_cover
+from mulft.serialize import json_float
 
 logger = logging.getLogger(__name__)  # stage lines (search, p-method, certificate) at INFO
 

@@ -52,8 +52,8 @@ def _nominal(nm):
     keys = [k for k in (rows[0] if rows else {}) if k != "selected_mach"]
     data = {f"nominal_{k}": (("selected_mach",), [r.get(k) for r in rows]) for k in keys}
     coords = {"selected_mach": [r["selected_mach"] for r in rows]}
-    units = {f"nominal_{k}": u for k in keys for sfx, u in (("_mps", "m/s"), ("_keas", "kt"),
-                                                               ("_hz", "Hz"), ("_percent", "%")) if k.endswith(sfx)}
+    sfx = (("_mps", "m/s"), ("_keas", "kt"), ("_hz", "Hz"), ("_percent", "%"))
+    units = {f"nominal_{k}": u for k in keys for end, u in sfx if k.endswith(end)}
     ds = dataset_from_columns(coords, data, units=units)
     pk = nm.pk_sweep
     if pk is not None:

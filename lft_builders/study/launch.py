@@ -35,10 +35,13 @@ def add_execution_arguments(parser) -> None:
     """
     g = parser.add_argument_group("execution")
     g.add_argument("--workers", type=int, metavar="N",
-                   help="run the study's tasks on N local worker processes (dask LocalCluster, or a process pool)")
-    g.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run the tasks on a running dask scheduler")
+                   help="run the study's tasks on N local worker processes (dask LocalCluster, "
+                   "or a process pool)")
+    g.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="run the tasks on a running dask scheduler")
     g.add_argument("--resume", action="store_true",
-                   help="take the tasks an interrupted run finished from DIR.tasks/ instead of computing them again")
+                   help="take the tasks an interrupted run finished from DIR.tasks/ instead of "
+                   "computing them again")
     g.add_argument("--verbose", action="store_true", help="log lines for every stage (stderr)")
 
 

@@ -41,13 +41,18 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lft_builders.atmosphere import KNOT_MPS
+from lft_builders.cases.heavy_store.sweep import FuelFlutterSweep
 from lft_builders.study.blas import blas_thread_limit
 from lft_builders.study.context import StudyContext
-from lft_builders.cases.heavy_store.sweep import FuelFlutterSweep
 from lft_builders.study.parts import fuel_sweep, robust_bounds
 from lft_builders.study.spec import StudySpec, load_study
-from lft_builders.study.tasks import (merge_fuel_sweeps, mu_at_critical, study_namespace, study_tasks,
-                                      worker_context)
+from lft_builders.study.tasks import (
+    merge_fuel_sweeps,
+    mu_at_critical,
+    study_namespace,
+    study_tasks,
+    worker_context,
+)
 from mulft.execution import run_tasks
 from mulft.serialize import json_float
 
