@@ -16,6 +16,15 @@ per worker process). It prints the wall and CPU time of each, the speed-up over 
 overhead per task (``(workers * wall - serial) / tasks``), whether every margin equals the serial
 one bit for bit, the machine load, and the projected wall time of a 1000-solve envelope
 clearance on N workers from the measured per-task cost.
+
+Measured on a shared 2-core machine at load average 14-16 (wall times there are 7-16x the CPU
+times, so compare CPU): ``--case typical-section --tasks 200 --workers 2``: serial 51.0 s CPU
+(255 ms per task), process pool 50.1 s CPU (no measurable overhead per task), wall speed-up 2.1x;
+LocalCluster 133 s CPU (dask's scheduler, nannies and workers spend ~0.13 core each in the
+background while the run lasts, 645 s here: ~0.4 s per task at that load), start 21.5 s, wall
+speed-up 1.3x; every margin bit-identical to serial on both backends. One heavy-store
+match-point margin costs ~3.6 s CPU, so the 1000-solve envelope clearance is ~60 CPU-minutes:
+~30 min on 2 free cores, ~2 min on 32 workers plus the cluster start.
 """
 
 from __future__ import annotations

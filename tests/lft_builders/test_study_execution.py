@@ -32,9 +32,9 @@ mass = "5 %"
 damping = [0.0, 0.03]
 stiffness = "10 %"
 max_evals = 4
-mu_points = 3
+mu_points = 0
 """
-PARTS = ("nominal", "robust", "fuel_sweep", "mu")
+PARTS = ("nominal", "robust")  # the whole study here (no fuel states, no mu picture)
 
 
 def numbers(d):
@@ -64,14 +64,14 @@ def serial(tmp_path_factory):
     path.write_text(STUDY)
     spec = load_study(path)
     store = TaskStore(folder / "serial.tasks", study_namespace(spec, PARTS, True))
-    res = run_study(spec, store=store)
+    res = run_study(spec, parts=PARTS, store=store)
     return path, spec, store, res
 
 
 def test_local_cluster_gives_the_serial_study_bit_for_bit(cluster, serial):
     _, client = cluster
     _, spec, _, ref = serial
-    got = run_study(spec, executor=client.get_executor())
+    got = run_study(spec, parts=PARTS, executor=client.get_executor())
     assert same(got.to_dict(), ref.to_dict())
     assert got.robust[0].lowest.point.value == ref.robust[0].lowest.point.value
 
@@ -107,14 +107,14 @@ def test_client_itself_is_an_executor(cluster):
 
 def test_resume_takes_finished_tasks_from_the_store(serial, monkeypatch):
     _, spec, store, ref = serial
-    assert len(store) == 3  # nominal, the robust row, the mu picture
+    assert len(store) == 2  # nominal, the robust row
 
     def refuse(*a, **k):
         raise AssertionError("a stored task was computed again")
 
     monkeypatch.setattr(runner, "robust_bounds", refuse)
     monkeypatch.setattr(runner, "nominal_comparison", refuse)
-    again = run_study(spec, store=store)
+    again = run_study(spec, parts=PARTS, store=store)
     assert same(again.to_dict(), ref.to_dict())
 
 
@@ -127,9 +127,8 @@ def test_dataset_carries_the_report_numbers(serial):
     for j, side in enumerate(("lowest", "highest")):
         assert ds["mach_flutter"].sel(state="nominal", side=side).item() == t3[j]["mach_flutter"]
     assert list(ds["certificate_status"].values.ravel()) == ["not certified"] * 2
-    mu = ref.mu_at_critical
-    assert np.array_equal(ds["mu_upper"].values, np.array(mu["mu_upper"], float))
-    assert ds["frequency"].attrs["units"] == "rad/s"
+    assert ds["nominal_pk_tas_mps"].item() == ref.nominal.speed_rows[0]["pk_tas_mps"]
+    assert ds["nominal_pk_tas_mps"].attrs["units"] == "m/s"
     assert ref.to_dataframe().loc[("nominal", "lowest"), "mach_flutter"] == t3[0]["mach_flutter"]
 
 
@@ -137,7 +136,7 @@ def test_dataset_carries_the_report_numbers(serial):
 def test_process_pool_gives_the_serial_study(serial):
     _, spec, _, ref = serial
     with ProcessPoolExecutor(2) as ex:
-        got = run_study(spec, executor=ex)
+        got = run_study(spec, parts=PARTS, executor=ex)
     assert same(got.to_dict(), ref.to_dict())
 
 

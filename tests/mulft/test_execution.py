@@ -109,5 +109,7 @@ def test_mu_sweep_on_a_process_pool_equals_the_serial_chunked_run():
     with ProcessPoolExecutor(2) as ex:
         par = mu_sweep(plant, w, executor=ex, n_chunks=3, **opts)
     assert np.array_equal(ref.upper, par.upper) and np.array_equal(ref.lower, par.lower)
+    ds = pytest.importorskip("xarray") and par.to_dataset()
+    assert np.array_equal(ds["mu_upper"].values, ref.upper) and ds["frequency"].attrs["units"] == "rad/s"
     one = mu_sweep(plant, w, **opts)  # one warm-started chain
     assert np.allclose(one.upper, ref.upper, rtol=1e-2)
