@@ -150,3 +150,21 @@ def test_heavy_store_on_two_workers_gives_the_serial_report(tmp_path):
     assert main(["study", str(toml), "--out", str(b), "--workers", "2", "--quiet"]) == 0
     ra, rb = (json.loads((p / "report.json").read_text()) for p in (a, b))
     assert same(ra, rb)
+
+
+def test_cli_resume_uses_the_checkpoints_and_removes_them(serial, tmp_path, monkeypatch):
+    _, spec, store, ref = serial
+    out = tmp_path / "rep"
+    ckpt = TaskStore(task_folder(out), study_namespace(spec, ("nominal", "robust", "fuel_sweep", "mu"), True))
+    for key in (["nominal"], ["robust", None]):  # as an interrupted command run left them
+        ckpt.put(key, store.get(key))
+
+    def refuse(*a, **k):
+        raise AssertionError("a checkpointed task was computed again")
+
+    monkeypatch.setattr(runner, "robust_bounds", refuse)
+    monkeypatch.setattr(runner, "nominal_comparison", refuse)
+    path = serial[0]
+    assert main(["study", str(path), "--out", str(out), "--resume", "--quiet"]) == 0
+    assert same(json.loads((out / "report.json").read_text()), json.loads(json.dumps(ref.to_dict())))
+    assert not task_folder(out).exists()
