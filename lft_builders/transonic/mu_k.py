@@ -17,26 +17,33 @@ forces) it is affine in the uncertain coefficients::
 ``C_Mtheta``), ``dc`` a complex scalar in the unit disc (``w`` = radius relative to the increment
 of the table over a reference linear theory ``Q_ref``). Writing ``k = k_c + k_r kappa``
 (``kappa`` in [-1, 1]) and ``v = V^2 / V_max^2`` in ``[0, t]``, ``det F = 0`` iff
-``det(I - N diag(Delta_X, v I)) = 0`` where ``N`` is the realisation of ``V_max^2 K^-1 A`` as an
-LFT in ``Delta_X = diag(kappa I, dM, dc I)`` (exact products, no reduction).
-:func:`mulft.real.matrix_margin.certified_matrix_margin` then proves ``det F != 0`` for all
+``det(I - N diag(Delta_X, v I)) = 0`` where ``N`` is a realisation of ``V_max^2 K^-1 A`` as an
+LFT in ``Delta_X = diag(kappa I_2n, dM, dc I_n)`` (:func:`interval_lft`: minimal, written out
+channel by channel; ``n`` modes).
+:func:`mulft.real.matrix_margin.certify_matrix_interval` then proves ``det F != 0`` for all
 ``V <= V_max sqrt(t)``, all k in the interval and all admissible coefficients (the set contains
-``v = 0``, so the certificate also proves the realisation well posed).
+``v = 0``, so the certificate also proves the realisation well posed);
+:func:`mulft.real.matrix_margin.certified_matrix_margin` adds the mu lower bound's verified
+singular points.
 
-What is certified: no flutter (no real root of ``det F`` at zero damping) below the reported
-speed, for every k in ``[k_min, k_max]`` of the table and every coefficient set of the model,
-**for the piecewise-linear interpolant of the table**. Flutter with k outside the table and the
-error of the interpolant itself are not covered (the disc ``w`` may be sized to cover the latter).
+What is certified: no zero-damping point (no real root of ``det F``, flutter onset or recovery
+alike) below the reported speed, for every k in the k range (default: the table's) and every
+coefficient set of the model, **for the piecewise-linear interpolant of the table**. Flutter with
+k outside the range and the error of the interpolant itself are not covered (the disc ``w`` may
+be sized to cover the latter). When an admissible set is already unstable at the upper end of the
+range (:attr:`MuKResult.edge_unstable_mps`), its flutter point lies above the range and the
+certified number is *not* a robust flutter speed: :attr:`MuKResult.flutter_speed_mps` is then None.
 
 Examples
 --------
 >>> import numpy as np
 >>> from lft_builders.structure.typical_section import TypicalSection
 >>> ts = TypicalSection.hodges_pierce()
->>> tab = ts.gaf_table(np.linspace(0.0, 1.0, 11), theodorsen="hp")
->>> r = mu_k_flutter(ts.modal_model(), tab, rho_kgm3=ts.rho_kgm3, speed_max_mps=4.0, cm_percent=0, disc=0)
->>> r.certified, round(r.reached_speed_mps, 3), r.speed_mps <= r.reached_speed_mps <= 1.0101 * r.speed_mps
-(True, 2.17, True)
+>>> tab = ts.gaf_table(np.linspace(0.0, 1.0, 6), theodorsen="hp")
+>>> r = mu_k_flutter(ts.modal_model(), tab, rho_kgm3=ts.rho_kgm3, speed_max_mps=4.0, cm_percent=0, disc=0,
+...                  k_range=(0.28, 0.32))
+>>> r.certified, round(r.reached_speed_mps, 3), r.speed_mps <= r.reached_speed_mps <= 1.0051 * r.speed_mps
+(True, 2.156, True)
 """
 
 from __future__ import annotations
@@ -46,18 +53,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mulft.blocks import BlockStructure, ComplexScalar, RealScalar
-from mulft.lft import LFT
 from mulft.real.matrix_margin import certified_matrix_margin, certify_matrix_interval
 
 from lft_builders.aero.table import GAFTable
+from lft_builders.transonic.brute_force import brute_force_flutter, perturbed_table
 from lft_builders.modal import ModalModel
 
 __all__ = ["MuKResult", "interval_lft", "mu_k_flutter", "perturbed_table", "brute_force_flutter"]
-
-
-def _unit(name, kind="real"):
-    blk = RealScalar(name) if kind == "real" else ComplexScalar(name)
-    return LFT([[0.0]], [[1.0]], [[1.0]], [[0.0]], BlockStructure([blk]))
 
 
 def _tt(n):
@@ -66,54 +68,31 @@ def _tt(n):
     return E
 
 
-def perturbed_table(table: GAFTable, mach, *, d_m: float = 0.0, d_c: complex = 0.0, cm_percent: float = 0.0,
-                    disc: float = 0.0, reference: GAFTable | None = None) -> GAFTable:
-    """Single-Mach table ``Q + p dM E Q_tt + w dc (Q - Q_ref)`` at fixed coefficient values.
-
-    Parameters
-    ----------
-    table : GAFTable
-        The tabulated ``Q(ik)``.
-    mach : float or None
-        Mach number of the table (single-Mach tables: None).
-    d_m : float
-        Normalised real coefficient ``dM`` in [-1, 1].
-    d_c : complex
-        Normalised complex coefficient ``dc`` in the unit disc.
-    cm_percent : float
-        +- relative uncertainty ``p`` [%] of the torsion-torsion GAF (C_Mtheta).
-    disc : float
-        Radius ``w`` of the complex disc on the increment ``Q - reference``.
-    reference : GAFTable, optional
-        Linear-theory table ``Q_ref`` (needed when ``disc > 0``).
-
-    Returns
-    -------
-    GAFTable
-    """
-    t = table.at_mach(mach)
-    Q = t.Q[0].copy()
-    n = t.n_modes
-    Q = Q + (cm_percent / 100.0) * d_m * Q * _tt(n)[None]
-    if disc and d_c:
-        if reference is None:
-            raise ValueError("a disc on the increment needs the reference table")
-        Qr = reference.interpolate(t.k, mach)
-        Q = Q + disc * d_c * (t.Q[0] - Qr)
-    return GAFTable(t.k, Q, t.b_ref, None if mach is None else float(mach), names=t.names,
-                    source=t.source + " (perturbed)")
-
-
 def interval_lft(modal: ModalModel, table: GAFTable, mach, k_a: float, k_b: float, *, rho_kgm3: float,
                  speed_max_mps: float, cm_percent: float = 20.0, disc: float = 0.2,
                  reference: GAFTable | None = None):
     """``(N, structure)`` of the module docstring on ``[k_a, k_b]`` (inside one table segment).
 
+    A minimal realisation, written out channel by channel (``n`` modes; ``x`` the loop signal of
+    the speed block, ``W = V_max^2 K^-1``)::
+
+        w1 = kappa x                       (kappa, n)
+        w2 = kappa w1 = kappa^2 x          (kappa, n)
+        w3 = dM (r0 x + r1 w1)             (dM, 1: the C_Mtheta term Q_tt has rank one)
+        w4 = dc (D0 x + D1 w1)             (dc, n)
+        W (A0 x + A1 w1 + A2 w2 + e w3 + w4) = V_max^2 K^-1 A(k, dM, dc) x
+
+    so the structure is ``diag(kappa I_2n, dM, dc I_n, v I_n)`` (``dM``, ``dc`` left out when their
+    size is 0); the inner loop is strictly lower triangular (always well posed).
+
     Parameters
     ----------
     modal : ModalModel
+        Structural model (``M``, ``K``).
     table : GAFTable
+        The tabulated ``Q(ik)``.
     mach : float or None
+        Mach number of the table.
     k_a, k_b : float
         Reduced-frequency interval, ``k_a < k_b``, not straddling a tabulated k.
     rho_kgm3, speed_max_mps : float
@@ -132,22 +111,34 @@ def interval_lft(modal: ModalModel, table: GAFTable, mach, k_a: float, k_b: floa
     kc, kr = 0.5 * (k_a + k_b), 0.5 * (k_b - k_a)
     Qc, Sr = 0.5 * (Qa + Qb), 0.5 * (Qb - Qa)  # Q(k) = Qc + kappa Sr
     h = 0.5 * rho_kgm3
-    Kinv = np.linalg.inv(modal.K) * speed_max_mps**2
+    W = np.linalg.inv(modal.K) * speed_max_mps**2
     M = modal.M / b**2
-    kap = _unit("kappa")
-    A = (kc**2 * M + h * Qc) + kap * ((2 * kc * kr * M + h * Sr) + kap * (kr**2 * M))
+    A0, A1, A2 = kc**2 * M + h * Qc, 2 * kc * kr * M + h * Sr, kr**2 * M
+    # channels (one entry per block): (block, z-row on w1, z-row on x, its column into the v row)
+    chans = []
     if cm_percent:
-        E, p = _tt(n), cm_percent / 100.0
-        A = A + _unit("dM") * (h * p * (E * Qc) + kap * (h * p * (E * Sr)))
+        p = cm_percent / 100.0
+        E = _tt(n)[-1:]  # the torsion-torsion entry only: dM Q_tt e_t e_t^T
+        chans.append((RealScalar("dM"), h * p * Sr[-1, -1] * E, h * p * Qc[-1, -1] * E, W[:, -1:]))
     if disc:
         if reference is None:
             raise ValueError("a disc on the increment needs the reference table")
         Ra, Rb = reference.interpolate(k_a, mach), reference.interpolate(k_b, mach)
         Dc, Ds = Qc - 0.5 * (Ra + Rb), Sr - 0.5 * (Rb - Ra)
-        A = A + _unit("dc", "complex") * (h * disc * Dc + kap * (h * disc * Ds))
-    X = Kinv @ A
-    st = BlockStructure(list(X.structure) + [RealScalar("v", n)])
-    N = np.block([[X.M11, X.M12], [X.M21, X.M22]])
+        chans.append((ComplexScalar("dc", n), h * disc * Ds, h * disc * Dc, W))
+    m = sum(blk.rows for blk, *_ in chans)
+    nt = 2 * n + m + n  # w1, w2, channels, x
+    N = np.zeros((nt, nt), dtype=complex)
+    ix = slice(2 * n + m, nt)
+    N[0:n, ix] = np.eye(n)  # z1 = x
+    N[n:2 * n, 0:n] = np.eye(n)  # z2 = w1
+    N[ix, 0:n], N[ix, n:2 * n], N[ix, ix] = W @ A1, W @ A2, W @ A0
+    r = 2 * n
+    for blk, zw1, zx, col in chans:
+        rs = slice(r, r + blk.rows)
+        N[rs, 0:n], N[rs, ix], N[ix, rs] = zw1, zx, col
+        r += blk.rows
+    st = BlockStructure([RealScalar("kappa", 2 * n)] + [blk for blk, *_ in chans] + [RealScalar("v", n)])
     return N, st
 
 
@@ -158,23 +149,31 @@ class MuKResult:
     Attributes
     ----------
     speed_mps : float
-        Certified: no flutter below it for k in ``k_range`` and every admissible coefficient set
-        (0 when nothing could be certified; ``speed_max_mps`` when all of it was).
+        Certified: no zero-damping point below it for k in ``k_range`` and every admissible
+        coefficient set (0 when nothing could be certified; ``speed_max_mps`` when all of it was).
     reached_speed_mps : float
-        Lowest k-method flutter speed over the sampled and polished coefficient sets (each one a
-        k-method solution of a concrete table: verified); inf when none flutters in the k range.
+        Lowest zero-damping speed found (brute-force samples, their polish and the verified mu
+        lower bounds; each one a root of ``det F`` of a concrete coefficient set); inf if none.
     worst : dict
-        That set: ``dM``, ``dc`` (normalised), flutter ``k`` and ``frequency_rad_s``.
+        That set: ``dM``, ``dc`` (normalised), ``k``, ``frequency_rad_s`` and ``source``.
     certified : bool
-    samples_mps : list
-        k-method flutter speed of every brute-force sample (inf: none in range).
+        ``speed_mps > 0`` was proven.
     k_range : (float, float)
+        The reduced frequencies covered.
     speed_max_mps : float
         Search limit [m/s].
     mach : float or None
         Mach number of the table.
     uncertainty : dict
-        The coefficient uncertainty (``cm_percent``, ``disc``).
+        The coefficient uncertainty (``cm_percent``, ``disc``, ``reference``).
+    edge_unstable_mps : float
+        Lowest speed at which a branch of a sampled coefficient set (the nominal one included)
+        is already unstable (``g > 0``) at the upper end of ``k_range``; inf if none. Finite
+        means flutter with k above the range, at a speed the table cannot give, is not
+        excluded: ``speed_mps`` is then *not* a robust flutter speed (``flutter_speed_mps``
+        is None), only the statement "no zero-damping point with k in ``k_range`` below it".
+    samples_mps : list
+        Lowest zero-damping speed of every brute-force sample (inf: none in range).
     intervals : list of dict
         ``k_a``, ``k_b``, ``certified_speed_mps`` per k-interval.
     n_mu : int
@@ -189,120 +188,77 @@ class MuKResult:
     speed_max_mps: float
     mach: float | None
     uncertainty: dict
+    edge_unstable_mps: float = np.inf
     samples_mps: list = field(default_factory=list, repr=False)
     intervals: list = field(default_factory=list, repr=False)
     n_mu: int = 0
 
     @property
     def gap(self) -> float:
+        """``reached / certified - 1`` (inf when nothing was certified)."""
         return self.reached_speed_mps / self.speed_mps - 1 if self.speed_mps > 0 else np.inf
 
+    @property
+    def flutter_speed_mps(self) -> float | None:
+        """The certified robust flutter speed, or None when the k range cannot support one."""
+        return float(self.speed_mps) if self.certified and not np.isfinite(self.edge_unstable_mps) else None
+
     def to_dict(self) -> dict:
-        f = (lambda x: float(x) if np.isfinite(x) else None)
-        return {"speed_mps": f(self.speed_mps), "reached_speed_mps": f(self.reached_speed_mps),
-                "gap": f(self.gap), "certified": bool(self.certified), "worst": self.worst,
-                "k_range": list(self.k_range), "speed_max_mps": self.speed_max_mps, "mach": self.mach,
-                "uncertainty": self.uncertainty, "n_mu": self.n_mu,
+        f = (lambda x: float(x) if x is not None and np.isfinite(x) else None)
+        return {"flutter_speed_mps": self.flutter_speed_mps, "speed_mps": f(self.speed_mps),
+                "reached_speed_mps": f(self.reached_speed_mps), "gap": f(self.gap),
+                "certified": bool(self.certified), "edge_unstable_mps": f(self.edge_unstable_mps),
+                "worst": self.worst, "k_range": list(self.k_range), "speed_max_mps": self.speed_max_mps,
+                "mach": self.mach, "uncertainty": self.uncertainty, "n_mu": self.n_mu,
                 "samples_min_mps": f(min(self.samples_mps, default=np.inf)),
                 "n_samples": len(self.samples_mps), "intervals": self.intervals}
 
 
-def _kmethod_speed(modal, table, mach, rho, k_lo, k_hi, **pert):
-    """Lowest g = 0 crossing (k-method) of the perturbed table inside [k_lo, k_hi]: (V, k, omega)."""
-    from lft_builders.flutter import k_method
-
-    t = perturbed_table(table, mach, **pert)
-    r = k_method(modal, t, np.geomspace(max(k_lo, 1e-3 * k_hi), k_hi, 160), rho_kgm3=rho, mach=mach)
-    pts = [p for p in r.flutter_points if k_lo <= p.k <= k_hi]
-    if not pts:
-        return np.inf, np.nan, np.nan
-    p = min(pts, key=lambda q: q.speed_mps)
-    return p.speed_mps, p.k, 2 * np.pi * p.frequency_hz
-
-
-def brute_force_flutter(modal, table, mach, *, rho_kgm3, cm_percent=20.0, disc=0.2, reference=None,
-                        k_range=None, n_dm=5, n_phase=12, polish=True):
-    """k-method flutter speed over a grid of coefficient sets (dM, dc), then a local polish.
-
-    Parameters
-    ----------
-    modal : ModalModel
-    table : GAFTable
-    mach : float or None
-        Mach number of the table.
-    rho_kgm3 : float
-        Air density [kg/m^3].
-    cm_percent : float
-        +- relative uncertainty [%] of the torsion-torsion GAF (C_Mtheta).
-    disc : float
-        Radius of the complex disc on the increment ``Q - reference``.
-    reference : GAFTable, optional
-        Linear-theory table (needed when ``disc > 0``).
-    k_range : (float, float), optional
-        Reduced-frequency range of the flutter points counted (default: the table's).
-    n_dm, n_phase : int
-        Grid: dM values and disc phases (on |dc| = 1, plus dc = 0).
-    polish : bool
-        Refine the lowest sample by Nelder-Mead.
-
-    Returns
-    -------
-    (samples, best) : list of float, dict
-        Every sample's flutter speed [m/s] (inf: none in range) and the lowest set
-        (``speed_mps``, ``dM``, ``dc``, ``k``, ``frequency_rad_s``), polished by Nelder-Mead
-        on (dM, |dc|, arg dc) inside the admissible set.
-    """
-    k_lo, k_hi = (table.k[0], table.k[-1]) if k_range is None else k_range
-    dms = np.linspace(-1, 1, n_dm) if cm_percent else [0.0]
-    dcs = [0.0] + ([np.exp(2j * np.pi * j / n_phase) for j in range(n_phase)] if disc else [])
-    opts = dict(cm_percent=cm_percent, disc=disc, reference=reference)
-    samples, best = [], {"speed_mps": np.inf}
-    for dm in dms:
-        for dc in dcs:
-            V, k, w = _kmethod_speed(modal, table, mach, rho_kgm3, k_lo, k_hi, d_m=dm, d_c=dc, **opts)
-            samples.append(float(V))
-            if V < best["speed_mps"]:
-                best = {"speed_mps": float(V), "dM": float(dm), "dc": complex(dc), "k": float(k),
-                        "frequency_rad_s": float(w)}
-    if polish and np.isfinite(best["speed_mps"]) and (cm_percent or disc):
-        from scipy.optimize import minimize
-
-        def point(x):
-            dm = float(np.clip(x[0], -1, 1)) if cm_percent else 0.0
-            dc = float(np.clip(x[1], 0, 1)) * np.exp(1j * x[2]) if disc else 0.0
-            return dm, dc
-
-        def f(x):
-            dm, dc = point(x)
-            return _kmethod_speed(modal, table, mach, rho_kgm3, k_lo, k_hi, d_m=dm, d_c=dc, **opts)[0]
-
-        x0 = [best["dM"], abs(best["dc"]), float(np.angle(best["dc"]))]
-        res = minimize(f, x0, method="Nelder-Mead", options={"maxfev": 60, "xatol": 1e-3, "fatol": 1e-3})
-        dm, dc = point(res.x)
-        V, k, w = _kmethod_speed(modal, table, mach, rho_kgm3, k_lo, k_hi, d_m=dm, d_c=dc, **opts)
-        if V < best["speed_mps"]:
-            best = {"speed_mps": float(V), "dM": dm, "dc": complex(dc), "k": float(k), "frequency_rad_s": float(w)}
-    return samples, best
+def _verified_point(modal, table, mach, mm, k_a, k_b, V_max, rho, opts):
+    """The mu lower bound's singular perturbation as a coefficient set, if ``det F`` vanishes there."""
+    vals = {key: complex(v) for key, v in mm.values.items()}
+    V = V_max * np.sqrt(mm.upper)
+    k = 0.5 * (k_a + k_b) + 0.5 * (k_b - k_a) * vals.get("kappa", 0).real
+    dm, dc = vals.get("dM", 0).real, vals.get("dc", 0)
+    Q = perturbed_table(table, mach, d_m=dm, d_c=dc, **opts).interpolate(k)
+    F = modal.K - V**2 * ((k / table.b_ref) ** 2 * modal.M + 0.5 * rho * Q)
+    sv = np.linalg.svd(F, compute_uv=False)
+    if not sv[-1] <= 1e-8 * sv[0]:
+        return None
+    return {"speed_mps": float(V), "dM": float(dm), "dc": complex(dc), "k": float(k),
+            "frequency_rad_s": float(k * V / table.b_ref), "source": "mu lower bound (det F = 0)"}
 
 
 def mu_k_flutter(modal: ModalModel, table: GAFTable, mach=None, *, rho_kgm3: float, speed_max_mps: float,
                  cm_percent: float = 20.0, disc: float = 0.2, reference: GAFTable | None = None,
-                 k_range=None, target_gap: float = 0.005, max_depth: int = 3, max_bisect: int = 4,
-                 n_dm: int = 5, n_phase: int = 12) -> MuKResult:
-    """Certified robust flutter speed over the table's k range (mu on k-intervals) with its reached set.
+                 k_range=None, target_gap: float = 0.005, max_depth: int = 2, max_trials: int = 8,
+                 probe_trials: int = 3, edge_gap: float = 0.1, n_dm: int = 5, n_phase: int = 12,
+                 mu_tol: float = 1e-2) -> MuKResult:
+    """Certified robust flutter speed over a k range (mu on k-intervals) with its reached set.
 
-    The reached (upper) side comes first, from :func:`brute_force_flutter`; then every k-interval
-    (the table's segments, split up to ``max_depth`` times where needed) is certified flutter-free
-    up to ``V_reach / (1 + target_gap)`` by one mu upper bound (bisection on the interval's speed,
-    ``max_bisect`` steps, where that fails).
+    1. Reached side: :func:`~lft_builders.transonic.brute_force.brute_force_flutter` (exact
+       zero-damping points of sampled and polished coefficient sets), giving ``V_reach``.
+    2. Every table segment in ``k_range`` is certified flutter-free up to
+       ``V_goal = V_reach / (1 + target_gap)`` by one mu upper bound; a segment that fails is
+       probed for a lower reached point if the reached set's k lies outside it (skewed margin
+       with mu lower bounds, ``probe_trials`` mu calls), then halved (``max_depth`` times). Speeds certified on an
+       interval are kept as they are (each is a proof on its own).
+    3. On a leaf that still fails, the skewed margin
+       (:func:`~mulft.real.matrix_margin.certified_matrix_margin`, ``max_trials`` mu calls) gives
+       its certified speed and, from the mu lower bound, a verified singular coefficient set;
+       when that one flutters below ``V_reach`` (re-checked: ``det F = 0`` in plain numpy) it
+       becomes the reached set and ``V_goal`` drops with it for the remaining intervals.
 
     Parameters
     ----------
     modal : ModalModel
+        ``M``, ``K`` of the structure.
     table : GAFTable
+        The tabulated ``Q(ik)``.
     mach : float, optional
         Mach number of the table (single-Mach tables: None).
     rho_kgm3 : float
+        Air density [kg/m^3].
     speed_max_mps : float
         Search limit [m/s] (the certified speed is capped there).
     cm_percent : float
@@ -315,10 +271,21 @@ def mu_k_flutter(modal: ModalModel, table: GAFTable, mach=None, *, rho_kgm3: flo
         Default: the whole table ``[k_0, k_last]``.
     target_gap : float
         Certification level ``V_reach / (1 + target_gap)``.
-    max_depth, max_bisect : int
-        Interval splitting and per-interval bisection budgets.
+    max_depth : int
+        Interval halvings where certification at ``V_goal`` fails.
+    max_trials : int
+        mu calls of the skewed margin on a leaf that still fails.
+    probe_trials : int
+        mu calls of the probe on a failing table segment.
+    edge_gap : float
+        When a sampled set is already unstable at the upper end of ``k_range`` (no robust
+        flutter speed from this table, see :attr:`MuKResult.edge_unstable_mps`), the k-limited
+        certificate is computed only to this gap, one halving and 4 margin trials (it stays a
+        proof, only a looser one).
     n_dm, n_phase : int
         Brute-force grid: dM values and disc phases (on |dc| = 1, plus dc = 0).
+    mu_tol : float
+        Relative tolerance of the certifying mu upper bounds.
 
     Returns
     -------
@@ -328,60 +295,56 @@ def mu_k_flutter(modal: ModalModel, table: GAFTable, mach=None, *, rho_kgm3: flo
     lo, hi = (float(kt[0]), float(kt[-1])) if k_range is None else (float(k_range[0]), float(k_range[1]))
     if not (kt[0] - 1e-12 <= lo < hi <= kt[-1] + 1e-12):
         raise ValueError(f"k_range [{lo}, {hi}] must lie inside the table's [{kt[0]}, {kt[-1]}]")
-    samples, best = brute_force_flutter(modal, table, mach, rho_kgm3=rho_kgm3, cm_percent=cm_percent, disc=disc,
-                                        reference=reference, k_range=(lo, hi), n_dm=n_dm, n_phase=n_phase)
+    if not (np.isfinite(speed_max_mps) and speed_max_mps > 0):
+        raise ValueError(f"speed_max_mps must be a positive finite speed, got {speed_max_mps!r}")
+    pert = dict(cm_percent=cm_percent, disc=disc, reference=reference)
+    samples, best, edge = brute_force_flutter(modal, table, mach, rho_kgm3=rho_kgm3, k_range=(lo, hi),
+                                              n_dm=n_dm, n_phase=n_phase, **pert)
+    best = dict(best, source="brute force (k-method zero-damping point)") if np.isfinite(best["speed_mps"]) else best
     V_reach = best["speed_mps"]
+    if np.isfinite(edge):  # no robust flutter speed from this table: the k-limited statement only
+        target_gap, max_depth, max_trials = max(target_gap, edge_gap), min(max_depth, 1), min(max_trials, 4)
     V_goal = min(speed_max_mps, V_reach / (1 + target_gap))
-    opts = dict(rho_kgm3=rho_kgm3, speed_max_mps=speed_max_mps, cm_percent=cm_percent, disc=disc,
-                reference=reference)
+    opts = dict(rho_kgm3=rho_kgm3, speed_max_mps=speed_max_mps, **pert)
     edges = np.unique(np.concatenate([[lo, hi], kt[(kt > lo) & (kt < hi)]]))
     todo = [(a, b, 0) for a, b in zip(edges[:-1], edges[1:])]
     done, n_mu = [], 0
-    while todo:
+
+    def margin(N, st, a, b, trials):
+        nonlocal best, V_reach, V_goal, n_mu
+        mm = certified_matrix_margin(N, st, "v", t_max=(V_goal / speed_max_mps) ** 2, rtol=2 * target_gap,
+                                     mu_tol=mu_tol, max_trials=trials)
+        n_mu += mm.n_mu
+        if np.isfinite(mm.upper):
+            p = _verified_point(modal, table, mach, mm, a, b, speed_max_mps, rho_kgm3, pert)
+            if p is not None and p["speed_mps"] < V_reach:
+                best, V_reach = p, p["speed_mps"]
+                V_goal = min(V_goal, V_reach / (1 + target_gap))
+        return float(speed_max_mps * np.sqrt(mm.lower)) if mm.certified else 0.0
+
+    while todo:  # breadth first: probes on the table segments lower V_goal before any halving
         a, b, depth = todo.pop(0)
         N, st = interval_lft(modal, table, mach, a, b, **opts)
         n_mu += 1
-        if certify_matrix_interval(N, st, "v", 0.0, (V_goal / speed_max_mps) ** 2):
-            done.append({"k_a": float(a), "k_b": float(b), "certified_speed_mps": float(V_goal)})
+        v_try = V_goal
+        if certify_matrix_interval(N, st, "v", 0.0, (v_try / speed_max_mps) ** 2, mu_tol=mu_tol):
+            done.append({"k_a": float(a), "k_b": float(b), "certified_speed_mps": float(v_try)})
             continue
-        if depth < max_depth:
+        if depth == 0 and not a <= best.get("k", -1.0) <= b:
+            # fails with no sampled zero-damping point inside: look for one (mu lower bound)
+            v_cert = margin(N, st, a, b, probe_trials)
+            if v_cert >= V_goal:  # the probe's own certificate now suffices
+                done.append({"k_a": float(a), "k_b": float(b), "certified_speed_mps": v_cert})
+                continue
+        if V_goal < v_try * (1 - 1e-9) and depth == 0:
+            todo.append((a, b, depth + 0.5))  # V_goal dropped since: try the whole segment again
+        elif depth < max_depth:
             m = 0.5 * (a + b)
-            todo[:0] = [(a, m, depth + 1), (m, b, depth + 1)]
-            continue
-        v_lo, v_hi = 0.0, V_goal
-        for _ in range(max_bisect):
-            v = 0.5 * (v_lo + v_hi)
-            n_mu += 1
-            if certify_matrix_interval(N, st, "v", 0.0, (v / speed_max_mps) ** 2):
-                v_lo = v
-            else:
-                v_hi = v
-        done.append({"k_a": float(a), "k_b": float(b), "certified_speed_mps": float(v_lo)})
+            todo += [(a, m, int(depth) + 1), (m, b, int(depth) + 1)]
+        else:
+            done.append({"k_a": float(a), "k_b": float(b), "certified_speed_mps": margin(N, st, a, b, max_trials)})
+    done.sort(key=lambda d: d["k_a"])
     cert = min(d["certified_speed_mps"] for d in done)
-    if cert < V_goal * (1 - 1e-9):  # reached side from mu lower bounds on the critical interval
-        crit = min(done, key=lambda d: d["certified_speed_mps"])
-        N, st = interval_lft(modal, table, mach, crit["k_a"], crit["k_b"], **opts)
-        mm = certified_matrix_margin(N, st, "v", t_max=(V_goal / speed_max_mps) ** 2, rtol=2 * target_gap,
-                                     max_trials=4, mu_options={"max_time": 10.0})
-        n_mu += mm.n_mu
-        if mm.certified:
-            cert = min(cert, max(cert, speed_max_mps * np.sqrt(mm.lower)))
-            crit["certified_speed_mps"] = max(crit["certified_speed_mps"], speed_max_mps * np.sqrt(mm.lower))
-            cert = min(d["certified_speed_mps"] for d in done)
-        if np.isfinite(mm.upper):
-            kc, kr = 0.5 * (crit["k_a"] + crit["k_b"]), 0.5 * (crit["k_b"] - crit["k_a"])
-            vals = {key: complex(v) for key, v in mm.values.items()}
-            V = speed_max_mps * np.sqrt(mm.upper)
-            k = kc + kr * vals.get("kappa", 0).real
-            dm, dc = vals.get("dM", 0).real, vals.get("dc", 0)
-            Q = perturbed_table(table, mach, d_m=dm, d_c=dc, cm_percent=cm_percent, disc=disc,
-                                reference=reference).interpolate(k)
-            F = modal.K - V**2 * ((k / table.b_ref) ** 2 * modal.M + 0.5 * rho_kgm3 * Q)
-            sv = np.linalg.svd(F, compute_uv=False)
-            if V < V_reach and sv[-1] <= 1e-8 * sv[0]:  # verified: a zero-damping point of that set
-                V_reach, V_goal = float(V), float(V)
-                best = {"speed_mps": V_reach, "dM": float(dm), "dc": complex(dc), "k": float(k),
-                        "frequency_rad_s": float(k * V / table.b_ref), "source": "mu lower bound (det F = 0)"}
     worst = {k: v for k, v in best.items() if k != "speed_mps"}
     if "dc" in worst:
         worst["dc"] = {"real": float(np.real(worst["dc"])), "imag": float(np.imag(worst["dc"]))}
@@ -389,4 +352,4 @@ def mu_k_flutter(modal: ModalModel, table: GAFTable, mach=None, *, rho_kgm3: flo
                      None if mach is None else float(mach),
                      {"cm_percent": cm_percent, "disc": disc,
                       "reference": None if reference is None else reference.source},
-                     samples, done, n_mu)
+                     edge_unstable_mps=float(edge), samples_mps=samples, intervals=done, n_mu=n_mu)

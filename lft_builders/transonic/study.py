@@ -209,9 +209,10 @@ def _plot(rows, out_png):
                             arrowprops={"arrowstyle": "->", "color": "C2"})
     for mk in rows.get("mu_k", []):
         if mk["certified"]:
-            caveat = bool(mk.get("caveat"))
-            a1.plot([mk["mach"]], [mk["speed_mps"]], "v", color="C3", ms=9, mfc="none" if caveat else "C3",
-                    label="mu-k certified robust (hollow: k <= 0.2 only)" if mk is rows["mu_k"][0] else None)
+            robust = mk["flutter_speed_mps"] is not None
+            a1.plot([mk["mach"]], [mk["speed_mps"]], "v", color="C3", ms=9, mfc="C3" if robust else "none",
+                    label="mu-k robust flutter speed" if robust else "mu-k: no flutter with k <= 0.2 below "
+                                                                      "(not a flutter speed)")
     a1.set_xlabel("Mach")
     a1.set_ylabel("flutter speed [m/s]")
     a2.set_xlabel("Mach")
@@ -263,11 +264,12 @@ def run_transonic_study(cfg: dict, out_dir, *, force: bool = False) -> dict:
                          reference=ref, n_dm=int(muk.get("n_dm", 3)), n_phase=int(muk.get("n_phase", 8)),
                          max_depth=int(muk.get("max_depth", 2)))
         d = r.to_dict()
-        km = [x for x in rows["table1"] if abs(x["mach"] - float(m)) < 1e-9]
-        if km and not km[0]["in_table_range"]:
-            d["caveat"] = ("certified only for k in the table's range; the k-method shows a branch "
-                           "unstable at its largest k, so instability with k above the table is not "
-                           "excluded: " + str(km[0]["warning"]))
+        if d["flutter_speed_mps"] is None and d["edge_unstable_mps"] is not None:
+            d["caveat"] = (f"no robust flutter speed at Mach {m:g} from this table: an admissible coefficient set "
+                           f"is already unstable (g > 0) at the table's largest k = {r.k_range[1]:g} at "
+                           f"{d['edge_unstable_mps']:.1f} m/s, so its flutter point lies at k above the table; "
+                           f"certified only: no zero-damping point with k in [{r.k_range[0]:g}, {r.k_range[1]:g}] "
+                           f"below {d['speed_mps']:.1f} m/s")
         rows["mu_k"].append(d)
     t2 = time.perf_counter()
     rep = {"title": st.get("title", "transonic dip"), "wing": wing.to_dict(), "rho_kgm3": rho,
@@ -313,7 +315,11 @@ def summary(rep: dict) -> str:
                    else f"not determined: {r['warning']}")
             lines.append(f"  {name:6s} Mach {r['mach']:.3f}: {txt}")
     for r in rep["flutter"]["mu_k"]:
-        lines.append(f"  mu-k   Mach {r['mach']}: certified {r['speed_mps']} m/s, reached {r['reached_speed_mps']} "
-                     f"m/s (gap {r['gap']}), worst {r['worst']}, brute-force min {r['samples_min_mps']} m/s "
-                     f"({r['n_samples']} samples)" + (f"\n    caveat: {r['caveat']}" if r.get("caveat") else ""))
+        what = ("robust flutter speed" if r["flutter_speed_mps"] is not None
+                else f"NO robust flutter speed; k <= {r['k_range'][1]:g} only")
+        fv = (lambda x, scale=1.0: "n/a" if x is None else f"{scale * x:.2f}")
+        lines.append(f"  mu-k   Mach {r['mach']}: {what}: certified {fv(r['speed_mps'])} m/s, reached "
+                     f"{fv(r['reached_speed_mps'])} m/s (gap {fv(r['gap'], 100)} %), worst {r['worst']}, "
+                     f"brute-force min {r['samples_min_mps']} m/s ({r['n_samples']} samples, {r['n_mu']} mu calls)"
+                     + (f"\n    caveat: {r['caveat']}" if r.get("caveat") else ""))
     return "\n".join(lines)

@@ -5,7 +5,8 @@ import pytest
 
 from lft_builders.aero.table import GAFTable
 from lft_builders.flutter import k_method
-from lft_builders.transonic.mu_k import interval_lft, mu_k_flutter, perturbed_table
+from lft_builders.transonic.brute_force import edge_points, perturbed_table, unstable_speed_at, zero_damping_points
+from lft_builders.transonic.mu_k import interval_lft, mu_k_flutter
 from lft_builders.transonic.study import kmethod_flutter_point
 from lft_builders.cases.transonic_wing import (LIFT_FACTORS, RectangularWing, linear_gaf, mode_integrals, read_table1,
                                          table1_gaf)
@@ -107,6 +108,41 @@ def test_interval_lft_reproduces_determinant():
     assert abs(lhs - rhs) < 1e-9 * max(1, abs(rhs))
 
 
+def test_zero_damping_points_match_k_method():
+    """The batched zero-damping points are the k-method's crossings (onset ones), to 1e-6."""
+    w = RectangularWing.eastep_olsen()
+    mm, tab, rho = w.modal_model(), table1_gaf(w), w.rho_kgm3()
+    ref = GAFTable(tab.k, 0.7 * tab.Q, tab.b_ref, tab.mach)
+    for dm, dc in ((0.0, 0.0), (1.0, 0.4 - 0.9j)):
+        t = perturbed_table(tab, 0.85, d_m=dm, d_c=dc, cm_percent=20, disc=0.2, reference=ref)
+        ours = sorted(p["speed_mps"] for p in zero_damping_points(mm, t, 0.85, rho_kgm3=rho) if p["onset"])
+        kr = k_method(mm, t, np.geomspace(2e-3, 0.2, 150), rho_kgm3=rho, mach=0.85)
+        theirs = sorted(p.speed_mps for p in kr.flutter_points)
+        assert len(ours) == len(theirs) >= 1 and np.allclose(ours, theirs, rtol=1e-6)
+    # Mach 0.875: the torsion branch is unstable at the table's last k (no crossing inside)
+    t = tab.at_mach(0.875)
+    kr = k_method(mm, t, np.geomspace(2e-3, 0.2, 50), rho_kgm3=rho, mach=0.875)
+    assert kr.unstable_at_start and unstable_speed_at(mm, t, 0.875, rho_kgm3=rho, k=0.2) == pytest.approx(
+        kr.speed_mps[kr.unstable_at_start[0], 0], rel=1e-9)
+
+
+def test_edge_points_are_singular_and_admissible():
+    """Edge points at Mach 0.875: det F(V, k = 0.2) = 0 in plain numpy for an admissible set."""
+    w = RectangularWing.eastep_olsen()
+    mm, tab, rho = w.modal_model(), table1_gaf(w), w.rho_kgm3()
+    ref = GAFTable(tab.k, tab.Q[[0, 0]], tab.b_ref, tab.mach)  # dc = -1 gives the Mach 0.85 table
+    opts = dict(cm_percent=20, disc=1.0, reference=ref)
+    sets = [(0.0, 0.0), (1.0, 0.0), (0.0, -1.0), (-1.0, -0.6 + 0.8j)]
+    pts = edge_points(mm, tab, 0.875, rho_kgm3=rho, k=0.2, sets=sets, opts=opts)
+    assert pts
+    for p in pts:
+        assert abs(p["dM"]) <= 1 and abs(p["dc"]) <= 1 + 1e-12
+        Q = perturbed_table(tab, 0.875, d_m=p["dM"], d_c=p["dc"], **opts).interpolate(0.2)
+        F = mm.K - p["speed_mps"] ** 2 * ((0.2 / tab.b_ref) ** 2 * mm.M + 0.5 * rho * Q)
+        sv = np.linalg.svd(F, compute_uv=False)
+        assert sv[-1] <= 1e-9 * sv[0]
+
+
 @pytest.mark.slow
 def test_mu_k_bound_below_brute_force_at_085():
     w = RectangularWing.eastep_olsen()
@@ -117,7 +153,21 @@ def test_mu_k_bound_below_brute_force_at_085():
     kr = k_method(mm, perturbed_table(tab, 0.85, d_m=r.worst["dM"], d_c=complex(r.worst["dc"]["real"],
                   r.worst["dc"]["imag"]), cm_percent=20, disc=0.2, reference=ref),
                   np.geomspace(0.01, 0.2, 200), rho_kgm3=rho, mach=0.85)
-    assert kr.flutter.speed_mps == pytest.approx(r.reached_speed_mps, rel=1e-3)
+    assert kr.flutter.speed_mps == pytest.approx(r.reached_speed_mps, rel=1e-6)
+    assert r.flutter_speed_mps == r.speed_mps and r.n_mu <= 12
+
+
+@pytest.mark.slow
+def test_mu_k_at_0875_is_k_limited():
+    """Mach 0.875: a branch unstable at k = 0.2 -> no robust flutter speed, only the k <= 0.2 statement."""
+    w = RectangularWing.eastep_olsen()
+    mm, tab, rho = w.modal_model(), table1_gaf(w), w.rho_kgm3()
+    ref = linear_gaf(w, tab.mach, tab.k, "dlm")
+    r = mu_k_flutter(mm, tab, 0.875, rho_kgm3=rho, speed_max_mps=300, reference=ref, n_dm=3, n_phase=8)
+    assert r.flutter_speed_mps is None and r.to_dict()["flutter_speed_mps"] is None
+    assert np.isfinite(r.edge_unstable_mps) and r.certified
+    assert r.speed_mps <= r.reached_speed_mps <= 1.101 * r.speed_mps and r.speed_mps <= min(r.samples_mps)
+    assert r.worst["k"] <= 0.2 and r.n_mu <= 8
 
 
 @pytest.mark.slow
