@@ -56,7 +56,7 @@ from lft_builders.aero.table import GAFTable
 from lft_builders.modal import ModalModel
 
 __all__ = ["FT_M", "SLUG_KG", "LBF_N", "RectangularWing", "TABLE1_PATH", "LIFT_FACTORS",
-           "read_table1", "mode_integrals", "table1_gaf", "linear_gaf"]
+           "read_table1", "mode_integrals", "table1_gaf", "linear_gaf", "lift_slope_ratio"]
 
 FT_M = 0.3048
 SLUG_KG = 14.593902937
@@ -328,7 +328,10 @@ def linear_gaf(wing: RectangularWing, machs, k, aero: str = "strip", *, n_strips
         Mach numbers (strictly increasing; < 0.95 for strip theory).
     k : (n_k,) array
         Reduced frequencies based on the semi-chord.
-    aero : {"strip", "dlm"}
+    aero : {"strip", "strip-ar", "dlm"}
+        ``"strip-ar"``: strip theory with its circulatory part scaled to the finite-span lift
+        slope (:func:`lift_slope_ratio`) instead of Prandtl-Glauert's ``1 / beta``, the usual
+        aspect-ratio correction of strip theory (tip loss spread uniformly over the span).
     n_strips : int
         Strips of the strip theory.
     n_chord, n_span : int
@@ -347,8 +350,48 @@ def linear_gaf(wing: RectangularWing, machs, k, aero: str = "strip", *, n_strips
         Q = np.stack([strip_theory_gaf(mm, k, mach=m, n_strips=n_strips, b_ref_m=b).Q[0] for m in machs])
         return GAFTable(np.asarray(k, float), Q, b, machs, names=list(mm.names),
                         source="theodorsen strip (exact) + Prandtl-Glauert")
+    if aero == "strip-ar":
+        from lft_builders.aero.theodorsen import strip_theory_gaf
+
+        kw = dict(n_strips=n_strips, b_ref_m=b)
+        Q0 = strip_theory_gaf(mm, k, **kw).Q[0]  # Q_nc + Q_c (incompressible)
+        Qh = strip_theory_gaf(mm, k, mach=0.5, **kw).Q[0]  # Q_nc + Q_c / beta(0.5)
+        Qc = (Qh - Q0) / (1 / np.sqrt(0.75) - 1)  # the circulatory part, exactly (affine in 1/beta)
+        Q = np.stack([Q0 + (lift_slope_ratio(wing, m) - 1) * Qc for m in machs])
+        return GAFTable(np.asarray(k, float), Q, b, machs, names=list(mm.names),
+                        source="theodorsen strip (exact), circulatory part x Helmbold finite-span lift slope")
     if aero == "dlm":
         from lft_builders.aero.dlm import dlm_gaf_table
 
         return dlm_gaf_table(mm, k, machs, n_chord=n_chord, n_span=n_span, b_ref_m=b)
-    raise ValueError(f"aero must be 'strip' or 'dlm', got {aero!r}")
+    raise ValueError(f"aero must be 'strip', 'strip-ar' or 'dlm', got {aero!r}")
+
+
+def lift_slope_ratio(wing: RectangularWing, mach: float) -> float:
+    """Finite-span over 2-D incompressible lift slope, ``A / (2 + sqrt(A^2 beta^2 + 4))`` (Helmbold).
+
+    Helmbold's lifting-line formula for an unswept wing, compressible through Prandtl-Glauert
+    (as in the USAF DATCOM, Sect. 4.1.3.2, with section lift slope 2 pi); ``A`` is the aspect
+    ratio of the whole wing, ``2 l / c`` for a cantilever (its image in the wall). It tends to
+    ``1 / beta`` (2-D Prandtl-Glauert) as ``A -> inf``.
+
+    Parameters
+    ----------
+    wing : RectangularWing
+        Supplies ``A = 2 l / c``.
+    mach : float
+        Mach number, ``0 <= mach < 1``.
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> round(lift_slope_ratio(RectangularWing.eastep_olsen(), 0.5), 3)
+    0.822
+    """
+    if not 0 <= mach < 1:
+        raise ValueError(f"lift_slope_ratio: Mach must be in [0, 1), got {mach!r}")
+    A = 2 * wing.semi_span_m / wing.chord_m
+    return float(A / (2 + np.sqrt(A * A * (1 - mach * mach) + 4)))

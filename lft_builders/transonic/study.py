@@ -107,8 +107,8 @@ def flutter_vs_mach(wing: RectangularWing, machs, aero: str, *, rho_kgm3: float,
         The Eastep & Olsen (1980) wing.
     machs : sequence of float
         Mach numbers.
-    aero : {"strip", "dlm"}
-        Linear aerodynamic theory.
+    aero : {"strip", "strip-ar", "dlm"}
+        Linear aerodynamic theory (:func:`~lft_builders.cases.transonic_wing.linear_gaf`).
     rho_kgm3 : float
         Air density [kg/m^3].
     k_max : float
@@ -196,16 +196,18 @@ def _plot(rows, out_png):
     import matplotlib.pyplot as plt
 
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
-    for name, mk in (("strip", "o-"), ("dlm", "s-"), ("table1", "D")):
-        pts = [r for r in rows[name] if np.isfinite(r["speed_mps"])]
-        lab = {"strip": "strip theory + Prandtl-Glauert", "dlm": "doublet lattice",
-               "table1": "transonic table (Eastep & Olsen)"}[name]
+    for name, mk in (("strip", "o-"), ("strip-ar", "o--"), ("dlm", "s-"), ("table1", "D")):
+        pts = [r for r in rows.get(name, []) if np.isfinite(r["speed_mps"])]
+        lab = {"strip": "strip theory + Prandtl-Glauert", "strip-ar": "strip theory, finite-span lift slope",
+               "dlm": "doublet lattice", "table1": "transonic table (Eastep & Olsen)"}[name]
         a1.plot([p["mach"] for p in pts], [p["speed_mps"] for p in pts], mk, label=lab)
         a2.plot([p["mach"] for p in pts], [p["omega_rad_s"] for p in pts], mk, label=lab)
-        for r in rows[name]:
+        for r in rows.get(name, []):
             if not np.isfinite(r["speed_mps"]) and "speed_below_mps" in r:
-                a1.annotate("unstable at k = 0.2:\nflutter k above table", xy=(r["mach"], 0.8 * r["speed_below_mps"]),
-                            xytext=(r["mach"] - 0.12, r["speed_below_mps"]), fontsize=7, color="C2",
+                a1.plot([r["mach"]], [r["speed_below_mps"]], "x", color="C2", ms=8)
+                a1.annotate(f"table: a branch is unstable at k = {r['k_max']:g}\n(V = {r['speed_below_mps']:.0f} m/s); "
+                            "flutter k above the table", xy=(r["mach"], r["speed_below_mps"]),
+                            xytext=(r["mach"] - 0.3, r["speed_below_mps"] + 12), fontsize=7, color="C2",
                             arrowprops={"arrowstyle": "->", "color": "C2"})
     for mk in rows.get("mu_k", []):
         if mk["certified"]:
@@ -251,8 +253,7 @@ def run_transonic_study(cfg: dict, out_dir, *, force: bool = False) -> dict:
     mm = wing.modal_model()
     machs = [float(m) for m in dip.get("machs", [0.3, 0.5, 0.7, 0.8, 0.85, 0.875])]
     kmax = float(dip.get("k_max", 0.4))
-    rows = {"strip": flutter_vs_mach(wing, machs, "strip", rho_kgm3=rho, k_max=kmax),
-            "dlm": flutter_vs_mach(wing, machs, "dlm", rho_kgm3=rho, k_max=kmax)}
+    rows = {name: flutter_vs_mach(wing, machs, name, rho_kgm3=rho, k_max=kmax) for name in ("strip", "strip-ar", "dlm")}
     tab = table1_gaf(wing, st.get("interpretation", "pinned"))
     rows["table1"] = [dict(mach=float(m), **kmethod_flutter_point(mm, tab, rho, float(m))) for m in tab.mach]
     t1 = time.perf_counter()
@@ -308,12 +309,12 @@ def write_transonic_report(rep: dict, out_dir, *, force: bool = False) -> dict:
 def summary(rep: dict) -> str:
     """Plain-text summary of :func:`run_transonic_study`'s report."""
     lines = [rep["title"], f"rho = {rep['rho_kgm3']:.4f} kg/m^3 (mass ratio {rep['mass_ratio']:.2f})"]
-    for name in ("strip", "dlm", "table1"):
-        for r in rep["flutter"][name]:
+    for name in ("strip", "strip-ar", "dlm", "table1"):
+        for r in rep["flutter"].get(name, []):
             v = r["speed_mps"]
             txt = (f"{v:7.1f} m/s  {r['omega_rad_s']:6.2f} rad/s  k {r['k']:.3f}" if np.isfinite(v)
                    else f"not determined: {r['warning']}")
-            lines.append(f"  {name:6s} Mach {r['mach']:.3f}: {txt}")
+            lines.append(f"  {name:8s} Mach {r['mach']:.3f}: {txt}")
     for r in rep["flutter"]["mu_k"]:
         what = ("robust flutter speed" if r["flutter_speed_mps"] is not None
                 else f"NO robust flutter speed; k <= {r['k_range'][1]:g} only")

@@ -184,3 +184,19 @@ def test_mu_k_against_mu_p_on_goland_mach_05():
                      k_range=(0.32, 0.6))
     assert r.certified and r.speed_mps <= r.reached_speed_mps <= 1.0051 * r.speed_mps
     assert r.reached_speed_mps == pytest.approx(vp, rel=2e-3) and r.reached_speed_mps == pytest.approx(137.0, rel=0.01)
+
+
+def test_strip_finite_span_lift_slope():
+    """Helmbold's ratio tends to Prandtl-Glauert's 1/beta for a long wing; strip-ar then equals strip."""
+    from lft_builders.cases.transonic_wing import lift_slope_ratio
+
+    w = RectangularWing.eastep_olsen()
+    assert lift_slope_ratio(w, 0.0) == pytest.approx(6.6667 / (2 + np.sqrt(6.6667**2 + 4)), rel=1e-4)
+    long = RectangularWing(2000.0, w.chord_m, w.x_ea_m, w.mass_kgpm, w.inertia_kgm, w.static_moment_kg,
+                           w.ei_nm2, w.gj_nm2)
+    assert lift_slope_ratio(long, 0.6) == pytest.approx(1 / 0.8, rel=2e-3)
+    k = np.linspace(0, 0.4, 5)
+    a, s = linear_gaf(long, [0.6], k, "strip-ar", n_strips=8), linear_gaf(long, [0.6], k, "strip", n_strips=8)
+    assert np.allclose(a.Q, s.Q, rtol=3e-3, atol=1e-9 * np.abs(s.Q).max())
+    with pytest.raises(ValueError, match="Mach"):
+        lift_slope_ratio(w, 1.0)
