@@ -1,4 +1,10 @@
-"""Transonic-dip study of the Eastep & Olsen (1980) rectangular wing: k-method over Mach, three aero models, mu-k.
+"""Transonic-dip study of the Eastep & Olsen (1980) rectangular wing: k-method over Mach, four aero models, mu-k.
+
+Aerodynamics: strip theory with Prandtl-Glauert, strip theory with the finite-span (Helmbold) lift
+slope, doublet lattice (all over ``[dip] machs``) and the paper's tabulated transonic coefficients
+(Mach 0.85, 0.875; k <= 0.2). mu-k (:func:`~lft_builders.transonic.mu_k.mu_k_flutter`) at the
+transonic Mach numbers; where an admissible set is already unstable at the table's largest k the
+report says that there is no robust flutter speed, and what is certified instead.
 
 Study file (TOML)::
 
