@@ -206,15 +206,16 @@ def _plot(rows, out_png):
         pts = [r for r in rows.get(name, []) if np.isfinite(r["speed_mps"])]
         lab = {"strip": "strip theory + Prandtl-Glauert", "strip-ar": "strip theory, finite-span lift slope",
                "dlm": "doublet lattice", "table1": "transonic table (Eastep & Olsen)"}[name]
-        a1.plot([p["mach"] for p in pts], [p["speed_mps"] for p in pts], mk, label=lab)
-        a2.plot([p["mach"] for p in pts], [p["omega_rad_s"] for p in pts], mk, label=lab)
+        col = {"strip": "C0", "strip-ar": "C1", "dlm": "C2", "table1": "C4"}[name]
+        a1.plot([p["mach"] for p in pts], [p["speed_mps"] for p in pts], mk, color=col, label=lab)
+        a2.plot([p["mach"] for p in pts], [p["omega_rad_s"] for p in pts], mk, color=col, label=lab)
         for r in rows.get(name, []):
             if not np.isfinite(r["speed_mps"]) and "speed_below_mps" in r:
-                a1.plot([r["mach"]], [r["speed_below_mps"]], "x", color="C2", ms=8)
+                a1.plot([r["mach"]], [r["speed_below_mps"]], "x", color="C4", ms=8)
                 a1.annotate(f"table: a branch is unstable at k = {r['k_max']:g}\n(V = {r['speed_below_mps']:.0f} m/s); "
                             "flutter k above the table", xy=(r["mach"], r["speed_below_mps"]),
-                            xytext=(r["mach"] - 0.3, r["speed_below_mps"] + 12), fontsize=7, color="C2",
-                            arrowprops={"arrowstyle": "->", "color": "C2"})
+                            xytext=(r["mach"] - 0.3, r["speed_below_mps"] + 12), fontsize=7, color="C4",
+                            arrowprops={"arrowstyle": "->", "color": "C4"})
     for mk in rows.get("mu_k", []):
         if mk["certified"]:
             robust = mk["flutter_speed_mps"] is not None
