@@ -412,6 +412,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.set_defaults(func=_cmd_cases)
 
     from lft_builders.cli_model import add_model_arguments
+    from lft_builders.design.cli import add_optimise_arguments
     from lft_builders.study.output import add_force_argument
 
     f = sub.add_parser("flutter", help="classical flutter points (p, p-k or k method) of a case")
@@ -458,7 +459,7 @@ def build_parser() -> argparse.ArgumentParser:
                        epilog=EXIT_CODES_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
     o.add_argument("file", help="optimisation file (TOML), e.g. examples/hale_flutter.toml")
     o.add_argument("--out", required=True, help="output directory")
-    add_force_argument(o)
+    add_optimise_arguments(o)  # --force, --workers, --scheduler
     common(o)
     o.set_defaults(func=_cmd_optimise)
 

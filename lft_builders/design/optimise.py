@@ -219,7 +219,7 @@ class FrontResult:
 
 
 def mass_drag_front(problem, *, population: int = 40, generations: int = 25, seed: int = 1,
-                    include_baseline: bool = True) -> FrontResult:
+                    include_baseline: bool = True, evaluate_batch=None) -> FrontResult:
     """NSGA-II on (added mass, drag increment) with the flutter constraint; every design kept.
 
     Parameters
@@ -233,6 +233,10 @@ def mass_drag_front(problem, *, population: int = 40, generations: int = 25, see
         Random seed (runs are reproducible).
     include_baseline : bool
         Put the baseline design in the initial population.
+    evaluate_batch : callable(list of (n,) arrays) -> list of DesignEvaluation, optional
+        Evaluates one generation at once, e.g. on the workers of an executor (see
+        :mod:`lft_builders.design.tasks`); default: ``problem.evaluate`` in turn. Either way the
+        designs are evaluated in the order pymoo proposes them, so the run is the same.
 
     Notes
     -----
@@ -246,25 +250,27 @@ def mass_drag_front(problem, *, population: int = 40, generations: int = 25, see
     """
     try:
         from pymoo.algorithms.moo.nsga2 import NSGA2
-        from pymoo.core.problem import ElementwiseProblem
+        from pymoo.core.problem import Problem
         from pymoo.optimize import minimize as pymoo_minimize
     except ImportError as exc:  # pragma: no cover - optional extra
-        raise ImportError("the genetic algorithm needs pymoo: pip install 'mulft[optimise]' "
-                          f"(import failed: {exc})") from exc
+        raise ImportError(f"the genetic algorithm needs pymoo (pip install 'mulft[optimise]'): {exc}") from exc
 
     d = problem.design
     lo, up = d.bounds
     evals = []
+    if evaluate_batch is None:
+        def evaluate_batch(xs):
+            return [problem.evaluate(x, keep=False) for x in xs]
 
-    class _Wrapped(ElementwiseProblem):
+    class _Wrapped(Problem):
         def __init__(self):
             super().__init__(n_var=d.n, n_obj=2, n_ieq_constr=1, xl=lo, xu=up)
 
-        def _evaluate(self, x, out, *args, **kwargs):
-            ev = problem.evaluate(np.clip(x, lo, up), keep=False)
-            evals.append(ev)
-            out["F"] = [ev.added_mass_kg, ev.drag_increment_n]
-            out["G"] = [1.0 - ev.flutter_speed_mps / problem.v_target]
+        def _evaluate(self, X, out, *args, **kwargs):
+            evs = list(evaluate_batch([np.clip(x, lo, up) for x in np.atleast_2d(X)]))
+            evals.extend(evs)
+            out["F"] = np.array([[ev.added_mass_kg, ev.drag_increment_n] for ev in evs])
+            out["G"] = np.array([[1.0 - ev.flutter_speed_mps / problem.v_target] for ev in evs])
 
     rng = np.random.default_rng(seed)
     X0 = lo + (up - lo) * rng.random((int(population), d.n))

@@ -32,6 +32,8 @@ import numpy as np
 
 from lft_builders.design.optimise import mass_drag_front, minimise_power
 from lft_builders.design.robust import certified_flutter_speed
+from lft_builders.design.tasks import CertifyDesign, EvaluateDesign
+from mulft.execution import run_tasks
 from mulft.pareto import non_dominated
 
 __all__ = ["OptimisationResult", "run_optimisation", "independent_flutter_speed", "write_optimisation_report"]
@@ -124,7 +126,7 @@ class OptimisationResult:
         return "\n".join(lines)
 
 
-def run_optimisation(spec, *, progress: bool = False) -> OptimisationResult:
+def run_optimisation(spec, *, progress: bool = False, executor=None) -> OptimisationResult:
     """Run the study of an :class:`~lft_builders.design.spec.OptimisationSpec`.
 
     Parameters
@@ -132,6 +134,10 @@ def run_optimisation(spec, *, progress: bool = False) -> OptimisationResult:
     spec : OptimisationSpec
     progress : bool
         Print one line per stage.
+    executor : executor, optional
+        Anything with ``submit`` (:func:`mulft.execution.executor_from`): each genetic-algorithm
+        generation and the certificates of the robust filter run as tasks on it
+        (:mod:`lft_builders.design.tasks`); the result is the same as the serial run's.
 
     Returns
     -------
@@ -147,8 +153,16 @@ def run_optimisation(spec, *, progress: bool = False) -> OptimisationResult:
     if progress:
         print(f"SLSQP: power {grad.evaluation.power_w:.4g} W, flutter {grad.evaluation.flutter_speed_mps:.4g} m/s")
     t0 = time.perf_counter()
+    batch = certify_batch = None
+    if executor is not None:
+        def batch(xs):
+            return run_tasks(EvaluateDesign(spec.raw, spec.source), xs, executor=executor, desc="designs")
+
+        def certify_batch(xs):
+            return run_tasks(CertifyDesign(spec.raw, spec.source), xs, executor=executor, desc="certificates")
     front = mass_drag_front(prob, population=spec.optimise["population"],
-                            generations=spec.optimise["generations"], seed=spec.optimise["seed"])
+                            generations=spec.optimise["generations"], seed=spec.optimise["seed"],
+                            evaluate_batch=batch)
     t["nsga2"] = time.perf_counter() - t0
     if progress:
         print(f"NSGA-II: {len(front.evaluations)} designs, {front.front.size} on the front")
@@ -165,7 +179,7 @@ def run_optimisation(spec, *, progress: bool = False) -> OptimisationResult:
     t["recheck"] = time.perf_counter() - t0
     free = [not (np.isfinite(v) and v < prob.v_req) for v in indep]
     t0 = time.perf_counter()
-    ic, robust, cert = _robust_choice(spec, fr, free, progress)
+    ic, robust, cert = _robust_choice(spec, fr, free, progress, certify_batch)
     t["robust"] = time.perf_counter() - t0
     chosen = fr[ic]
     F = np.array([[e.added_mass_kg, e.drag_increment_n] for e in fr])
@@ -205,23 +219,32 @@ def run_optimisation(spec, *, progress: bool = False) -> OptimisationResult:
     return OptimisationResult(base, grad, front, chosen, rows, checks, t, robust)
 
 
-def _robust_choice(spec, fr, free, progress):
+def _robust_choice(spec, fr, free, progress, certify_batch=None):
     """The least-power front design whose certified flutter speed meets the requirement.
 
     Front designs are certified in order of increasing power (at most ``spec.robust_max_designs``,
     each also flutter-free by the independent p-k); the first that meets ``speed_required_mps`` is
     chosen. When none does (or certification is off), the least-power design is chosen and the
-    status says so. The baseline is certified too (for the table).
+    status says so. The baseline is certified too (for the table). ``certify_batch`` (a list of
+    design vectors -> their certificates, e.g. on an executor) certifies the baseline and all
+    candidates at once; the report keeps the candidates up to the chosen one, as the serial run.
     """
     prob = spec.problem
     order = [int(i) for i in np.argsort([e.power_w for e in fr], kind="stable")]
     if not spec.robust.enabled:
         return order[0], {"enabled": False, "note": "certification switched off ([robust] enabled = false)"}, {}
-    kw = dict(rho_kgm3=prob.flutter.rho, speed_max_mps=prob.flutter.v_max, settings=spec.robust)
-    cert = {"baseline": certified_flutter_speed(spec.design, spec.design.baseline, **kw)}
+    cand = [j for j in order if free[j]][: spec.robust_max_designs]
+    if certify_batch is None:
+        kw = dict(rho_kgm3=prob.flutter.rho, speed_max_mps=prob.flutter.v_max, settings=spec.robust)
+        base = certified_flutter_speed(spec.design, spec.design.baseline, **kw)
+        results = (certified_flutter_speed(spec.design, fr[i].x, **kw) for i in cand)  # lazy: stops at the pick
+    else:
+        base, *rest = certify_batch([spec.design.baseline] + [fr[i].x for i in cand])
+        results = iter(rest)
+    cert = {"baseline": base}
     tried, done, pick = [], {}, None
-    for i in [j for j in order if free[j]][: spec.robust_max_designs]:
-        done[i] = r = certified_flutter_speed(spec.design, fr[i].x, **kw)
+    for i, r in zip(cand, results):
+        done[i] = r
         tried.append({"front_index": i, "power_w": fr[i].power_w, **r.to_dict()})
         if progress:
             print(f"certified flutter speed of front design {i}: "

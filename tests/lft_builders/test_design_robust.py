@@ -46,3 +46,23 @@ def test_certified_speed_brackets_the_pk_corners():
     assert speeds[0] < speeds[1] < speeds[2]
     assert r.gap < 0.01 and r.meets(0.95 * r.certified_speed_mps) and not r.meets(1.01 * r.reached_speed_mps)
     assert np.isfinite(r.to_dict()["certified_speed_mps"])
+
+
+def test_ga_generations_on_a_process_pool_equal_the_serial_run():
+    from concurrent.futures import ProcessPoolExecutor
+
+    from lft_builders.design.optimise import mass_drag_front
+    from lft_builders.design.tasks import EvaluateDesign
+    from mulft.execution import run_tasks
+
+    raw = {**_GOOD, "design": {"segments": 2, "n_basis": 4, "variable": [
+        {"kind": "ei_scale", "index": 0, "lower": 1, "upper": 2}, {"kind": "ei_scale", "index": 1, "lower": 1, "upper": 2}]}}
+    spec = parse_optimisation(raw, "ga.toml")
+    serial = mass_drag_front(spec.problem, population=6, generations=2, seed=4)
+    with ProcessPoolExecutor(2) as ex:
+        par = mass_drag_front(spec.problem, population=6, generations=2, seed=4,
+                              evaluate_batch=lambda xs: run_tasks(EvaluateDesign(raw, "ga.toml"), xs, executor=ex))
+    assert len(par.evaluations) == len(serial.evaluations) == 12
+    for a, b in zip(serial.evaluations, par.evaluations):
+        assert np.array_equal(a.x, b.x) and a.flutter_speed_mps == b.flutter_speed_mps and a.power_w == b.power_w
+    assert np.array_equal(serial.front, par.front)
