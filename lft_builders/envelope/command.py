@@ -9,7 +9,7 @@ The file (TOML) holds::
                     machs, eas_min_mps, eas_max_mps, eas_step_mps, rigid_share
     [mass_cases]    cases = ["M1", ...]   (case option mass_case; omit for a single case)
     [robust]        enabled, altitudes_m, stiffness_percent, damping_g = [lo, hi],
-                    mach_range = [lo, hi], certify, cases, max_time_s (mu budget per line)
+                    mach_range = [lo, hi], certify, cases, max_time_s (time budget per line: search and mu certificate)
 
 Writes ``report.json``, ``margins.csv`` (one row per line and mass case), ``table.csv`` (one row per
 mass case), ``clearance.png`` (the boundary over the enlarged envelope with the robust band) into
@@ -161,7 +161,7 @@ def run_envelope_study(data: dict, progress=None):
             band = robust_band(case.modal, rfa, [float(h) for h in rob.get("altitudes_m", [0.0])],
                                mach_range=tuple(rob.get("mach_range", (0.25, 0.9))), structural=sp,
                                certify=bool(rob.get("certify", True)),
-                               mu_options={"max_time": float(rob.get("max_time_s", 60.0))})
+                               max_time_s=float(rob.get("max_time_s", 60.0)))
         label = case.options.get("label", "") if isinstance(case.options, dict) else ""
         cases.append(clear_mass_case(mc or case.name, case.modal, case.table, env, altitudes_m=alts,
                                      machs=machs, eas_mps=eas, label=label or case.title, method=method,

@@ -42,7 +42,7 @@ from lft_builders.robust.lfts import FlutterLFT, mach_lft
 from lft_builders.robust.parameters import damping_parameter, mass_parameter, stiffness_parameter
 from lft_builders.robust.margin import robust_flutter_margin
 
-__all__ = ["DeflatedFlutterLFT", "deflate_neutral_states", "RobustLine", "RobustBand", "robust_band",
+__all__ = ["DeflatedFlutterLFT", "deflate_neutral_states", "RobustLine", "RobustBand", "robust_line", "robust_band",
            "structural_parameters"]
 
 
@@ -212,9 +212,103 @@ class RobustBand:
         return ax
 
 
+def _budget_hit(r, elapsed_s, max_time_s) -> bool:
+    """Did the certificate of ``r`` stop because its time budget ran out?"""
+    msgs = [r.message] + [str(m.get("message", "")) for m in r.mu]
+    if any("time budget" in m for m in msgs):
+        return True
+    if max_time_s is None or elapsed_s < max_time_s:
+        return False
+    # out of time between pieces: the chain stopped short of the worst case found
+    return not (r.certified and r.lower_bound >= r.upper_bound * (1 - 0.01))
+
+
+def robust_line(modal, rfa, altitude_m, *, mach_range=(0.2, 0.9), structural=(), certify: bool = True,
+                xtol: float = 0.75, mu_options: dict | None = None, order: int = 2,
+                max_time_s: float | None = None) -> RobustLine:
+    """Robust lowest match-point flutter EAS on one altitude line (see the module docstring).
+
+    The worst case is searched on the corners and the centre of the structural box by the
+    p-method on the directly built model (``FlutterEvaluator(exact="p-method")``: the LFT's exact
+    crossing costs tens of seconds for a large repeated Mach block), then the lower bound is
+    certified by a chain of one-sided skewed D-G certificates from ``mach_range[0]``. The time
+    budget ``max_time_s`` covers the whole line and is checked between D-G solves: a certificate
+    that runs out of it is reported "not certified" with the reason (the Mach it had reached
+    is named in the message only), never as a bound.
+
+    Parameters
+    ----------
+    modal : ModalModel
+        The (free-free) modal model of the mass case.
+    rfa : RFA
+        Multi-Mach Roger fit (common lag roots) covering ``mach_range``.
+    altitude_m : float
+        ISA altitude of the line [m].
+    mach_range : (float, float)
+        Mach range of the line's LFT; the search starts at its lower end (the model must be
+        stable there for every admissible set).
+    structural : sequence of StructuralParameter
+        At least one (see :func:`structural_parameters`).
+    certify : bool
+        Try the mu certificate of the lower bound.
+    xtol : float
+        Pattern-search step of :func:`lft_builders.robust.margin.robust_flutter_margin`
+        (``> 0.5``: corners and centre only).
+    mu_options : dict, optional
+        Certificate options (:func:`lft_builders.robust.certificates.certify_stable_from`);
+        default one chain (``segments=1``).
+    order : int
+        Polynomial order of the Mach fit of the LFT (:func:`lft_builders.robust.lfts.mach_lft`).
+    max_time_s : float, optional
+        Wall-time budget of the line [s] (search and certificate).
+
+    Returns
+    -------
+    RobustLine
+    """
+    from lft_builders.robust.evaluator import FlutterEvaluator
+
+    t0 = time.perf_counter()
+    h = float(altitude_m)
+    lo, hi = float(mach_range[0]), float(mach_range[1])
+    try:
+        flt = deflate_neutral_states(mach_lft(modal, rfa, mach=0.5 * (lo + hi), mach_range=(lo, hi),
+                                              altitude_m=h, structural=list(structural), order=order))
+        opts = {"segments": 1, **(mu_options or {})}
+        ev = FlutterEvaluator(flt, start=lo, exact="p-method")
+        r = robust_flutter_margin(flt, side="lowest", start=lo, certify=False, xtol=xtol, evaluator=ev)
+        if certify:  # the same search again (cached in ev), then the certificate in what is left
+            if max_time_s is not None:
+                opts["max_time"] = max(float(max_time_s) - (time.perf_counter() - t0), 0.0)
+            r = robust_flutter_margin(flt, side="lowest", start=lo, certify=True, xtol=xtol,
+                                      mu_options=opts, evaluator=ev)
+    except (ValueError, np.linalg.LinAlgError, RuntimeError) as exc:
+        return RobustLine(h, None, None, False, {}, None, None, f"failed: {exc}", time.perf_counter() - t0)
+    elapsed = time.perf_counter() - t0
+    found = r.upper_bound if np.isfinite(r.upper_bound) and r.upper_bound < hi else None
+    cert = r.lower_bound if (r.certified and np.isfinite(r.lower_bound) and r.lower_bound > lo) else None
+    msg = r.message or ("certified" if cert is not None else "not certified")
+    if cert is not None and certify and _budget_hit(r, elapsed, max_time_s):
+        msg = (f"not certified: the time budget of {max_time_s:g} s ran out after certifying Mach "
+               f"{lo:g} to {cert:.4g} only (worst case found at Mach {r.upper_bound:.4g})")
+        cert = None
+    elif cert is None and certify and _budget_hit(r, elapsed, max_time_s):
+        msg = f"not certified: the time budget of {max_time_s:g} s ran out ({msg})"
+    if found is None:
+        msg = f"no flutter below Mach {hi:g} for the worst case found; " + msg
+    return RobustLine(
+        h, None if found is None else float(airspeed.mach_to_eas(found, h)),
+        None if cert is None else float(airspeed.mach_to_eas(cert, h)), cert is not None,
+        dict(r.worst_case), None if cert is None else float(cert), None if found is None else float(found),
+        msg, time.perf_counter() - t0)
+
+
 def robust_band(modal, rfa, altitudes_m, *, mach_range=(0.2, 0.9), structural=(), certify: bool = True,
-                xtol: float = 0.75, mu_options: dict | None = None, order: int = 2) -> RobustBand:
-    """Robust lowest match-point flutter EAS per altitude (see the module docstring).
+                xtol: float = 0.75, mu_options: dict | None = None, order: int = 2,
+                max_time_s: float | None = None) -> RobustBand:
+    """Robust lowest match-point flutter EAS per altitude: one :func:`robust_line` per altitude.
+
+    The lines are independent tasks (a list comprehension over the altitudes).
 
     Parameters
     ----------
@@ -222,15 +316,8 @@ def robust_band(modal, rfa, altitudes_m, *, mach_range=(0.2, 0.9), structural=()
     rfa : RFA
         Multi-Mach Roger fit (common lag roots) covering ``mach_range``.
     altitudes_m : sequence of float
-    mach_range : (float, float)
-        Mach range of each line's LFT; the search starts at its lower end (the model must be
-        stable there for every admissible set).
-    structural : sequence of StructuralParameter
-        At least one (see :func:`structural_parameters`).
-    certify : bool
-        Try the mu certificate of the lower bound.
-    xtol, mu_options, order :
-        Passed to :func:`robust_flutter_margin` / :func:`mach_lft`.
+    mach_range, structural, certify, xtol, mu_options, order, max_time_s :
+        As for :func:`robust_line` (``max_time_s`` per line).
 
     Returns
     -------
@@ -239,29 +326,7 @@ def robust_band(modal, rfa, altitudes_m, *, mach_range=(0.2, 0.9), structural=()
     if not structural:
         raise ValueError("robust_band needs at least one structural parameter")
     band = RobustBand(parameters={sp.name: sp.to_dict() for sp in structural})
-    lo, hi = float(mach_range[0]), float(mach_range[1])
-    for h in altitudes_m:
-        t0 = time.perf_counter()
-        h = float(h)
-        try:
-            flt = deflate_neutral_states(mach_lft(modal, rfa, mach=0.5 * (lo + hi), mach_range=(lo, hi),
-                                                  altitude_m=h, structural=list(structural), order=order))
-            r = robust_flutter_margin(flt, side="lowest", start=lo, certify=certify, xtol=xtol,
-                                      mu_options=mu_options)
-        except (ValueError, np.linalg.LinAlgError, RuntimeError) as exc:
-            band.lines.append(RobustLine(h, None, None, False, {}, None, None, f"failed: {exc}",
-                                         time.perf_counter() - t0))
-            continue
-        found = r.upper_bound if np.isfinite(r.upper_bound) and r.upper_bound < hi else None
-        cert = r.lower_bound if (r.certified and np.isfinite(r.lower_bound) and r.lower_bound > lo) else None
-        msg = r.message or ("certified" if cert is not None else "not certified")
-        if found is None:
-            msg = f"no flutter below Mach {hi:g} for the worst case found; " + msg
-        band.lines.append(RobustLine(
-            h, None if found is None else float(airspeed.mach_to_eas(found, h)),
-            None if cert is None else float(airspeed.mach_to_eas(cert, h)), cert is not None,
-            dict(r.worst_case), None if cert is None else float(cert), None if found is None else float(found),
-            msg, time.perf_counter() - t0))
+    kw = dict(mach_range=mach_range, structural=structural, certify=certify, xtol=xtol, mu_options=mu_options,
+              order=order, max_time_s=max_time_s)
+    band.lines = [robust_line(modal, rfa, h, **kw) for h in altitudes_m]
     return band
-
-

@@ -9,7 +9,7 @@ import time
 
 import numpy as np
 
-from lft_builders.robust.nominal import nominal_margin, p_method_scan
+from lft_builders.robust.nominal import flutter_point_at, nominal_margin, p_method_scan
 
 __all__ = ["FlutterEvaluator", "search_extreme"]
 
@@ -32,7 +32,12 @@ class FlutterEvaluator:
     Two levels, each cached per normalised parameter set (rounded to 1e-12):
 
     * :meth:`exact` -- the exact LFT crossing (:func:`lft_builders.robust.nominal.nominal_margin`, a
-      Kronecker pencil for small models): ``(value, MarginPoint or None)``;
+      Kronecker pencil for small models): ``(value, MarginPoint or None)``; with
+      ``exact="p-method"`` instead the screened value (below) bisected to 1e-12 and verified on the
+      direct model (:func:`lft_builders.robust.nominal.flutter_point_at`): for LFTs whose exact
+      crossing is expensive (a large repeated flight block, where the frequency search costs tens of
+      seconds); the value is a flutter onset of the direct model, only the grid-free guarantee of
+      the crossing is lost (a stability window narrower than the scan spacing can be missed);
     * :meth:`screen` -- the p-method on the directly built model
       (:func:`lft_builders.robust.nominal.p_method_scan`): the count of unstable eigenvalues on a grid of
       spacing ``(upper - start) / (screen_points - 1)`` from ``start`` to ``screen_stop`` (default
@@ -51,6 +56,9 @@ class FlutterEvaluator:
     screen_points : int
         Grid points of the screening scan over ``[start, upper]`` (default 241).
     screen_stop : float, optional
+        End of the screening scan (default ``start + 4 (upper - start)``).
+    exact : {"crossing", "p-method"}
+        What :meth:`exact` computes (see above).
 
     Examples
     --------
@@ -67,7 +75,10 @@ class FlutterEvaluator:
     """
 
     def __init__(self, flt, *, start: float | None = None, screen_points: int = 241,
-                 screen_stop: float | None = None):
+                 screen_stop: float | None = None, exact: str = "crossing"):
+        if exact not in ("crossing", "p-method"):
+            raise ValueError(f"exact must be 'crossing' or 'p-method', got {exact!r}")
+        self.exact_method = exact
         self.flt = flt
         self.names = [n for n in flt.parameters if n != flt.flight]
         p = flt.parameters[flt.flight]
@@ -120,10 +131,22 @@ class FlutterEvaluator:
         k = self.key(x)
         if k not in self._exact:
             t0 = time.perf_counter()
-            self._exact[k] = _flutter_value(self.flt, dict(zip(self.names, self._x(x))), self.start)
+            if self.exact_method == "p-method":
+                self._exact[k] = self._p_method_value(x)
+            else:
+                self._exact[k] = _flutter_value(self.flt, dict(zip(self.names, self._x(x))), self.start)
             self.n_exact += 1
             self.time_s["exact"] += time.perf_counter() - t0
         return self._exact[k]
+
+    def _p_method_value(self, x):
+        v = self.screen(x)
+        if not np.isfinite(v):
+            return np.inf, None
+        if v <= self.start:
+            return self.start, None
+        pt = flutter_point_at(self.flt, v, self.physical(x), method="p-method (direct model)")
+        return v, pt
 
     def screen(self, x) -> float:
         """p-method value of the direct model (``inf``: stable up to ``screen_stop``)."""

@@ -69,11 +69,12 @@ class _Cert:
     lower: float = 0.0
 
 
-def _cover(pl, st, prob, grid, max_solves, known=None):
+def _cover(pl, st, prob, grid, max_solves, known=None, deadline=None):
     """Cover [0, inf] with Hamiltonian intervals at level 1 for the plant ``pl``.
 
     Returns ``(AxisCertificate, w_bad)``; ``w_bad`` is the first frequency (rad/s, may be inf)
-    where no certificate was found (nan when the budget ran out or all is covered). Grid points
+    where no certificate was found (nan when the budget or the time (``deadline``, a
+    ``time.perf_counter()`` value checked before each solve) ran out, or all is covered). Grid points
     inside an interval already found are skipped; ``max_solves`` counts full feasibility solves
     (a stored certificate that holds costs one eigenvalue check), with at most
     ``4 max_solves + len(grid)`` probes in all.
@@ -107,10 +108,13 @@ def _cover(pl, st, prob, grid, max_solves, known=None):
     def spent():  # the budget counts full solves; re-used certificates cost an eigenvalue check
         return prob.n_solves - n0
 
+    def late():
+        return deadline is not None and time.perf_counter() > deadline
+
     grid = np.sort(np.asarray(grid, float))
     ms = plant_freqresp(*pl, grid)
     for w, m in zip(grid, ms):
-        if any(iv.contains(float(w)) for iv in intervals) or spent() >= max_solves:
+        if any(iv.contains(float(w)) for iv in intervals) or spent() >= max_solves or late():
             continue  # already covered by an earlier grid point's interval
         iv = at(w, m)
         probes += 1
@@ -121,7 +125,7 @@ def _cover(pl, st, prob, grid, max_solves, known=None):
         gap = first_gap(guarded_intervals(intervals))
         if gap is None:
             return AxisCertificate(1.0, True, intervals, [], spent(), "hamiltonian-skewed"), np.nan
-        if spent() >= max_solves or probes >= 4 * max_solves + len(grid):
+        if spent() >= max_solves or probes >= 4 * max_solves + len(grid) or late():
             return AxisCertificate(1.0, False, intervals, [gap], spent(), "hamiltonian-skewed"), np.nan
         w = gap_probe(gap, intervals, scale)
         try:
@@ -281,11 +285,13 @@ def _piece(plant, st, scaled, prob, grid, *, mode, anchor, direction, s_max, rto
             return s_hi
         hi, trial = s_hi, s_hi * 0.5
         while trial > s_hi * 1e-6 and not ok_at(trial, w):
+            if late():  # nothing certified at w yet
+                return 0.0
             hi, trial = trial, trial * 0.25
         if trial <= s_hi * 1e-6:
             return 0.0
         lo = trial
-        while hi - lo > rtol * hi:
+        while hi - lo > rtol * hi and not late():  # out of time: lo is certified at w, keep it
             mid = np.sqrt(lo * hi)
             if ok_at(mid, w):
                 lo = mid
@@ -317,18 +323,20 @@ def _piece(plant, st, scaled, prob, grid, *, mode, anchor, direction, s_max, rto
     # ---- phase 2: interval cover at the final s; a failing gap point lowers s ------------
     axis, msg, stalls = None, "", 0
     for _ in range(max_rounds):
-        if s <= 0:
-            return 0.0, False, ws, sv, axis, "no positive size could be certified"
         if late():
             return 0.0, False, ws, sv, axis, "time budget (max_time) exhausted"
+        if s <= 0:
+            return 0.0, False, ws, sv, axis, "no positive size could be certified"
         pl = plant_at(s)
         if not _stable(pl[0]):
             s = s * 0.5
             continue
         known = {w: v[1] for (s_, w), v in cache.items() if s_ == float(s) and v[0]}
-        axis, w_bad = _cover(pl, st, prob, grid, max_solves, known)
+        axis, w_bad = _cover(pl, st, prob, grid, max_solves, known, deadline)
         if axis.certified:
             return float(s), True, ws, sv, axis, msg
+        if late():
+            return 0.0, False, ws, sv, axis, "time budget (max_time) exhausted"
         if np.isfinite(w_bad) or np.isinf(w_bad):
             s_new = largest(float(w_bad), s)
             ws.append(float(w_bad))
