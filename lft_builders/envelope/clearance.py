@@ -34,7 +34,8 @@ from lft_builders import airspeed
 from lft_builders import atmosphere as atm
 from lft_builders.envelope.solution import RIGID_SHARE, altitude_line, mach_line
 
-__all__ = ["MassCaseClearance", "ClearanceReport", "clear_mass_case", "margins_table", "mach_line_exit_eas_mps"]
+__all__ = ["MassCaseClearance", "ClearanceReport", "clear_mass_case", "margins_table", "mach_line_exit_eas_mps",
+           "robust_verdict"]
 
 
 @dataclass
@@ -54,7 +55,8 @@ class MassCaseClearance:
     passed : bool
     robust : RobustBand or None
     robust_passed : bool or None
-        Pass/fail on the certified bound (None when no line is certified).
+        Robust verdict (:func:`robust_verdict`): pass on the certified bounds, fail on a worst
+        case found inside the enlarged envelope, None when neither is established.
     info : dict
         Further facts of the run (JSON-safe).
     """
@@ -207,13 +209,33 @@ def clear_mass_case(name, modal, table, envelope, *, altitudes_m, machs, eas_mps
     rated = [m for m in margins if m["margin_pct"] is not None]
     worst = min(rated, key=lambda m: m["margin_pct"]) if rated else (margins[0] if margins else {})
     passed = all(m["margin_pct"] > 0 for m in rated)
-    robust_passed = None
-    if robust is not None:
-        cert = [(ln.altitude_m, ln.certified_eas_mps) for ln in robust.lines if ln.certified_eas_mps is not None]
-        if cert and len(cert) == len(robust.lines):
-            robust_passed = all(e > envelope.required_eas_mps(h) for h, e in cert
-                                if np.isfinite(envelope.required_eas_mps(h)))
+    robust_passed = None if robust is None else robust_verdict(robust, envelope)
     return MassCaseClearance(name, label, alines, mlines, margins, worst, passed, robust, robust_passed)
+
+
+def robust_verdict(band, envelope) -> bool | None:
+    """Pass/fail of a robust band against the enlarged envelope.
+
+    ``False`` when the worst case found on some line (a flutter point reached by an admissible
+    parameter set, verified on the direct model) lies inside the enlarged envelope: failing needs
+    no certificate. ``True`` only when every line is mu-certified above the required EAS at its
+    altitude. ``None`` otherwise ("not certified").
+
+    Parameters
+    ----------
+    band : RobustBand
+        The band (one line per altitude).
+    envelope : FlightEnvelope
+        The design envelope (its enlarged boundary is used).
+    """
+    req = [envelope.required_eas_mps(ln.altitude_m) for ln in band.lines]
+    if any(ln.worst_case_eas_mps is not None and np.isfinite(r) and ln.worst_case_eas_mps <= r
+           for ln, r in zip(band.lines, req)):
+        return False
+    if band.lines and all(ln.certified_eas_mps is not None and (not np.isfinite(r) or ln.certified_eas_mps > r)
+                          for ln, r in zip(band.lines, req)):
+        return True
+    return None
 
 
 def margins_table(cases) -> list[dict]:
@@ -239,7 +261,7 @@ def margins_table(cases) -> list[dict]:
                      "mechanism": m.get("mechanism"),
                      "robust": (None if c.robust is None else
                                 ("not certified" if c.robust_passed is None else
-                                 ("PASS" if c.robust_passed else "FAIL")))})
+                                 ("PASS (certified)" if c.robust_passed else "FAIL (worst case found)")))})
     return rows
 
 
@@ -293,7 +315,7 @@ class ClearanceReport:
             lines.append(f"{r['case']:4} {r['label'][:22]:22} {r['verdict']:7} {f(r['min_margin_pct'], '{:+.1f} %'):>10} "
                          f"{f(r['flutter_eas_mps'], '{:.1f}'):>11} {f(r['required_eas_mps'], '{:.1f}'):>8} "
                          f"{f(r['altitude_m'], '{:.0f}'):>8} {f(r['mach'], '{:.3f}'):>5} "
-                         f"{f(r['frequency_hz'], '{:.2f}'):>6}  {r['mechanism']} / robust: {r['robust']}")
+                         f"{f(r['frequency_hz'], '{:.2f}'):>6}  {r['mechanism']} / robust: {r['robust'] or '-'}")
         return "\n".join(lines)
 
     def plot(self, ax=None):

@@ -8,7 +8,7 @@ The file (TOML) holds::
     [solution]      method = "pk" | "p", altitudes_m (default: enlarged band in n_altitudes steps),
                     machs, eas_min_mps, eas_max_mps, eas_step_mps, rigid_share
     [mass_cases]    cases = ["M1", ...]   (case option mass_case; omit for a single case)
-    [robust]        enabled, altitudes_m, stiffness_percent, damping_g = [lo, hi],
+    [robust]        enabled, altitudes_m (default: the altitude lines), stiffness_percent, damping_g = [lo, hi],
                     mach_range = [lo, hi], certify, cases, max_time_s (time budget per line: search and mu certificate)
 
 Writes ``report.json``, ``margins.csv`` (one row per line and mass case), ``table.csv`` (one row per
@@ -158,7 +158,7 @@ def run_envelope_study(data: dict, progress=None):
         if rob.get("enabled", False) and mc in rob.get("cases", names):
             sp = structural_parameters(case.modal, stiffness_percent=rob.get("stiffness_percent", 5.0),
                                        damping_g=rob.get("damping_g"))
-            band = robust_band(case.modal, rfa, [float(h) for h in rob.get("altitudes_m", [0.0])],
+            band = robust_band(case.modal, rfa, [float(h) for h in rob.get("altitudes_m", alts)],
                                mach_range=tuple(rob.get("mach_range", (0.25, 0.9))), structural=sp,
                                certify=bool(rob.get("certify", True)),
                                max_time_s=float(rob.get("max_time_s", 60.0)))

@@ -288,12 +288,11 @@ def robust_line(modal, rfa, altitude_m, *, mach_range=(0.2, 0.9), structural=(),
     found = r.upper_bound if np.isfinite(r.upper_bound) and r.upper_bound < hi else None
     cert = r.lower_bound if (r.certified and np.isfinite(r.lower_bound) and r.lower_bound > lo) else None
     msg = r.message or ("certified" if cert is not None else "not certified")
-    if cert is not None and certify and _budget_hit(r, elapsed, max_time_s):
-        msg = (f"not certified: the time budget of {max_time_s:g} s ran out after certifying Mach "
-               f"{lo:g} to {cert:.4g} only (worst case found at Mach {r.upper_bound:.4g})")
+    if certify and _budget_hit(r, elapsed, max_time_s):
+        msg = f"not certified: the time budget of {max_time_s:g} s ran out before the certificate was complete"
+        if cert is not None:
+            msg += f" (no flutter proven for Mach {lo:g} to {cert:.4g} only)"
         cert = None
-    elif cert is None and certify and _budget_hit(r, elapsed, max_time_s):
-        msg = f"not certified: the time budget of {max_time_s:g} s ran out ({msg})"
     if found is None:
         msg = f"no flutter below Mach {hi:g} for the worst case found; " + msg
     return RobustLine(
