@@ -327,7 +327,7 @@ class ClearanceReport:
         self.envelope.plot(ax)
         for i, c in enumerate(self.cases):
             c.plot(ax, color=f"C{i}")
-        ax.legend(fontsize=6, loc="upper left")
+        ax.legend(fontsize=6, loc="lower left")
         ax.set_title("flutter clearance: boundary over the envelope enlarged by "
                      f"{100 * (self.envelope.factor - 1):.0f} % EAS")
         return ax

@@ -6,8 +6,15 @@ uncertain structural parameters (stiffness in percent on the elastic modes, stru
 a fuel-mass range), and :func:`lft_builders.robust.margin.robust_flutter_margin` returns the
 lowest flutter Mach over the parameter box: a worst case found by search (an upper bound, reached
 by an admissible set) and, where skewed D-G mu succeeds, a certified lower bound. Both are
-converted to EAS at the line's altitude. A line whose certificate fails is reported "not
-certified" (no number for the certified bound).
+converted to EAS at the line's altitude. A line whose certificate fails or runs out of its time
+budget is reported "not certified" (no number for the certified bound).
+
+Cost. The Mach LFT of a free-free model with a Roger fit has a large repeated Mach block (37
+copies for six modes, two lags and a quadratic Mach fit), so its exact crossing is replaced by
+the p-method on the direct model for the worst-case search, and the certificate is the expensive
+part: restricted (diagonal) D-G scalings of the Mach block fail at low frequency, where a slow
+real root gives ``M(0)`` a large, nearly rank-one gain, and full scalings cost seconds per solve.
+The time budget bounds it; a certificate that cannot complete in it is not reported.
 
 Free-free models. The heave displacement of a free aircraft is a neutral state: no stiffness and
 no aerodynamic force act on it (the heave columns of ``K`` and of the RFA's ``A0`` are exactly
@@ -193,7 +200,15 @@ class RobustBand:
         return {"parameters": self.parameters, "lines": [ln.to_dict() for ln in self.lines]}
 
     def plot(self, ax=None, color="C3", label="robust band"):
-        """Worst-case (search) to certified EAS band against altitude. Returns ax."""
+        """Worst-case (search) to certified EAS band against altitude; returns ax.
+
+        Parameters
+        ----------
+        ax : matplotlib Axes, optional
+            Axes to draw on (default: a new figure).
+        color, label : str
+            Colour and legend prefix of the band.
+        """
         import matplotlib.pyplot as plt
 
         if ax is None:
@@ -201,14 +216,12 @@ class RobustBand:
         h = np.array([ln.altitude_m for ln in self.lines]) / 1e3
         up = np.array([np.nan if ln.worst_case_eas_mps is None else ln.worst_case_eas_mps for ln in self.lines])
         lo = np.array([np.nan if ln.certified_eas_mps is None else ln.certified_eas_mps for ln in self.lines])
-        ax.plot(up, h, "x-", color=color, lw=1, ms=7, label=f"{label}: worst case found (search)")
         ok = np.isfinite(lo)
+        cert = f"mu-certified on {int(ok.sum())} of {len(ok)} lines"
+        ax.plot(up, h, "x-", color=color, lw=1, ms=7, label=f"{label}: worst case found (search); {cert}")
         if np.any(ok):
             ax.fill_betweenx(h[ok], lo[ok], up[ok], color=color, alpha=0.3, label=f"{label}: mu-certified lowest")
             ax.plot(lo[ok], h[ok], "v", color=color, ms=4)
-        for hi, u, c in zip(h, up, ok):
-            if not c and np.isfinite(u):
-                ax.annotate("not certified", (u, hi), fontsize=6, color=color)
         return ax
 
 
