@@ -17,7 +17,7 @@ def test_robust_band_worst_case_matches_pk():
     rfa = fit_roger(tab, n_lags=2)
     band = robust_band(mm, rfa, [6000.0], mach_range=(0.25, 0.9),
                        structural=structural_parameters(mm, stiffness_percent=5), certify=True,
-                       max_time_s=300.0)
+                       max_time_s=120.0)
     line = band.lines[0]
     assert line.worst_case == {"stiffness": -5.0}
     K = mm.K.copy()
