@@ -188,7 +188,8 @@ def lowest_certificate_options(flt, max_pieces: int = 12) -> dict:
     flight block (valid, conservative on long pieces; 64 instead of 2048 parameters for a 32x
     repeated Mach block; measured on the heavy-store 2000-lb row: a first piece twice as long as
     with scalar scalings in half the time), one chain of at most ``max_pieces`` pieces (a
-    deterministic budget: the bound certified so far is kept when it runs out).
+    deterministic budget: the bound certified so far is kept when it runs out), each piece tried
+    at twice the length of the one before it first (``piece_growth``).
 
     Parameters
     ----------
@@ -204,7 +205,7 @@ def lowest_certificate_options(flt, max_pieces: int = 12) -> dict:
     """
     st = flt.system.structure
     k = st[st.index(flt.flight)]
-    opts = {"segments": 1, "max_pieces": int(max_pieces)}
+    opts = {"segments": 1, "max_pieces": int(max_pieces), "piece_growth": 2.0}
     if getattr(k, "size", 1) > 8:
         opts["restrict"] = {flt.flight: "diagonal"}
     return opts

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["dg_barrier_feasible"]
+__all__ = ["BarrierBasis", "dg_barrier_feasible"]
 
 
 def _terms(basis, n2):
@@ -44,27 +44,62 @@ def _terms(basis, n2):
 class _LogDet:
     """``-log det(sum_k w_k V Phi_k V^H)`` with sparse ``Phi_k``: gradient and Hessian from
     ``Z = V^H Y V`` (``Y`` the inverse), ``tr(Y P_k) = tr(Z Phi_k)`` and
-    ``tr(Y P_k Y P_l) = tr(Z Phi_k Z Phi_l)`` -- gathers of ``Z``, no per-parameter products."""
+    ``tr(Y P_k Y P_l) = tr(Z Phi_k Z Phi_l)`` -- gathers of ``Z``, no per-parameter products.
+    The sparse pattern depends on the basis only; ``v`` is set per matrix."""
 
     def __init__(self, v, basis):
+        import scipy.sparse as sp
+
         self.v = v
         self.n_par = len(basis)
         self.i, self.j, self.val, self.own = _terms(basis, basis[0].shape[0])
-        import scipy.sparse as sp
-
         self.s = sp.csr_matrix((self.val, (self.own, np.arange(self.val.size))),
                                shape=(self.n_par, self.val.size))
 
-    def grad_hess(self, y):
-        z = self.v.conj().T @ y @ self.v
+    def grad_hess(self, y, v=None):
+        v = self.v if v is None else v
+        z = v.conj().T @ y @ v
         g = -np.real(self.s @ z[self.j, self.i])
         # H_kl = Re sum_{e in k, f in l} v_e v_f Z[j_e, i_f] Z[j_f, i_e]
-        x = z[np.ix_(self.j, self.i)] * z[np.ix_(self.j, self.i)].T
-        h = np.real(self.s @ (self.s @ x.T).T)
+        zz = z[np.ix_(self.j, self.i)]
+        h = np.real(self.s @ (self.s @ (zz * zz.T).T).T)
         return g, h
 
 
-def dg_barrier_feasible(m, d_basis, g_basis, *, kappa=1e6, max_newton=30, x0=None, y0=None):
+class BarrierBasis:
+    """The matrix-independent parts of :func:`dg_barrier_feasible` for one scaling basis
+    (sparse patterns of the three LMIs and the start point), compiled once and re-used for every
+    matrix of the same structure (a frequency cover solves hundreds).
+
+    Parameters
+    ----------
+    d_basis, g_basis : sequence of (n, n) Hermitian arrays
+        Bases of the admissible ``D`` and ``G``.
+    """
+
+    def __init__(self, d_basis, g_basis):
+        eb = np.asarray(d_basis, complex)
+        n = eb.shape[1]
+        fb = np.asarray(g_basis, complex).reshape(-1, n, n)
+        self.n, self.eb, self.fb = n, eb, fb
+        self.nd, self.ng = len(eb), len(fb)
+        zero = np.zeros((n, n), complex)
+        # F1 = t I - Phi(z) = V (sum_k w_k Phi1_k) V^H with V = [M^H, I], w = (z, t):
+        # D part  M^H E M - E  ->  blkdiag(E, -E);  G part j(F M - M^H F)  ->  [[0, -jF], [jF, 0]]
+        b1 = [-np.block([[e, zero], [zero, -e]]) for e in eb]
+        b1 += [-np.block([[zero, -1j * f], [1j * f, zero]]) for f in fb]
+        b1.append(np.block([[zero, zero], [zero, np.eye(n)]]))
+        self.f1 = _LogDet(None, b1)
+        self.fd = _LogDet(np.eye(n), list(eb))  # F2 = D - I and F3 = kappa I - D
+        # D = 2 I in the basis (least squares; exact when I is in the span)
+        a = eb.reshape(self.nd, -1).T
+        self.x0 = np.linalg.lstsq(np.vstack([a.real, a.imag]),
+                                  np.concatenate([2 * np.eye(n).ravel().real, np.zeros(n * n)]),
+                                  rcond=None)[0]
+
+
+def dg_barrier_feasible(m, d_basis=None, g_basis=None, *, kappa=1e6, max_newton=30, x0=None, y0=None,
+                        basis=None):
     """A feasible ``(D, G)`` of the D-G LMI at level 1, or None.
 
     Parameters
@@ -72,13 +107,16 @@ def dg_barrier_feasible(m, d_basis, g_basis, *, kappa=1e6, max_newton=30, x0=Non
     m : (n, n) complex array
         The matrix seen by the perturbation (already balanced, ideally).
     d_basis, g_basis : sequence of (n, n) Hermitian arrays
-        Bases of the admissible ``D`` and ``G`` (e.g. per-block identities or diagonals).
+        Bases of the admissible ``D`` and ``G`` (e.g. per-block identities or diagonals); not
+        needed when ``basis`` is given.
     kappa : float
         Upper bound ``D <= kappa I`` (with ``D >= I``: keeps the problem bounded).
     max_newton : int
         Newton steps in all.
     x0, y0 : array, optional
         Start coefficients (``D`` must satisfy ``I < D < kappa I``); default ``D = 2 I``, ``G = 0``.
+    basis : BarrierBasis, optional
+        The compiled basis (re-used across matrices); built from ``d_basis, g_basis`` if None.
 
     Returns
     -------
@@ -86,37 +124,28 @@ def dg_barrier_feasible(m, d_basis, g_basis, *, kappa=1e6, max_newton=30, x0=Non
         ``D, G`` with ``lambda_max(Phi) < 0`` in floating point, None when the method proved
         ``min t > 0`` (infeasible within the bound), stalled or ran out of steps.
     """
+    if basis is None:
+        basis = BarrierBasis(d_basis, g_basis)
     m = np.asarray(m, complex)
     n = m.shape[0]
-    eb = np.asarray(d_basis, complex)
-    fb = np.asarray(g_basis, complex).reshape(-1, n, n)
-    nd, ng = len(eb), len(fb)
+    if n != basis.n:
+        raise ValueError(f"m is {m.shape}, the basis is for {basis.n} x {basis.n} matrices")
+    fb, nd, ng = basis.fb, basis.nd, basis.ng
     nz = nd + ng
-    zero = np.zeros((n, n), complex)
-    # F1 = t I - Phi(z) = V (sum_k w_k Phi1_k) V^H with V = [M^H, I], w = (z, t):
-    # D part  M^H E M - E  ->  blkdiag(E, -E);  G part j(F M - M^H F)  ->  [[0, -jF], [jF, 0]]
-    b1 = [-np.block([[e, zero], [zero, -e]]) for e in eb]
-    b1 += [-np.block([[zero, -1j * f], [1j * f, zero]]) for f in fb]
-    b1.append(np.block([[zero, zero], [zero, np.eye(n)]]))
-    f1 = _LogDet(np.hstack([m.conj().T, np.eye(n)]), b1)
-    # F2 = D - I and F3 = kappa I - D (t and the constant: handled outside)
-    fd = _LogDet(np.eye(n), list(eb))
+    v1 = np.hstack([m.conj().T, np.eye(n)])
+    f1, fd = basis.f1, basis.fd
     if x0 is None:
-        # D = 2 I in the basis (least squares; exact when I is in the span)
-        a = eb.reshape(nd, -1).T
-        x0 = np.linalg.lstsq(np.vstack([a.real, a.imag]),
-                             np.concatenate([2 * np.eye(n).ravel().real, np.zeros(n * n)]), rcond=None)[0]
+        x0 = basis.x0
     z = np.concatenate([np.asarray(x0, float), np.zeros(ng) if y0 is None else np.asarray(y0, float)])
     eye = np.eye(n)
-
-    v1 = f1.v
     n2 = 2 * n
+    sel = f1.own < nz
+    i_sel, j_sel, val_sel, own_sel = f1.i[sel], f1.j[sel], f1.val[sel], f1.own[sel]
 
     def parts(z):
         # Phi(z) = -V (sum_k z_k Phi1_k) V^H; D(z) = sum_k z_k E_k (scatter-adds of the nonzeros)
         big = np.zeros((n2, n2), complex)
-        sel = f1.own < nz
-        np.add.at(big, (f1.i[sel], f1.j[sel]), -z[f1.own[sel]] * f1.val[sel])
+        np.add.at(big, (i_sel, j_sel), -z[own_sel] * val_sel)
         phi = v1 @ big @ v1.conj().T
         d = np.zeros((n, n), complex)
         np.add.at(d, (fd.i, fd.j), z[fd.own] * fd.val)
@@ -150,7 +179,7 @@ def dg_barrier_feasible(m, d_basis, g_basis, *, kappa=1e6, max_newton=30, x0=Non
     for _ in range(int(max_newton)):
         phi, d = parts(z)
         try:
-            g1, h1 = f1.grad_hess(np.linalg.inv(t * eye - phi))
+            g1, h1 = f1.grad_hess(np.linalg.inv(t * eye - phi), v1)
             g2, h2 = fd.grad_hess(np.linalg.inv(d - eye))
             g3, h3 = fd.grad_hess(np.linalg.inv(kappa * eye - d))
         except np.linalg.LinAlgError:

@@ -188,6 +188,7 @@ class DGFeasibility:
         self.n_reuse = int(n_reuse)
         self.margin = float(margin)
         self._recent = []  # unbalanced (D, G) certificates found, newest last
+        self._barrier = None  # compiled barrier basis (built on first use)
         self._warm = None  # descent parameters (balanced coordinates) of the last solve
         self.n_solves = 0  # full solves (Clarabel or descent)
         self.n_reused = 0  # matrices certified by a stored certificate
@@ -238,9 +239,11 @@ class DGFeasibility:
         return ok, d, g, lam
 
     def _solve_barrier(self, mb):
-        from mulft.real.dg_barrier import dg_barrier_feasible
+        from mulft.real.dg_barrier import BarrierBasis, dg_barrier_feasible
 
-        return dg_barrier_feasible(mb, self.dbas, self.gbas)
+        if self._barrier is None:
+            self._barrier = BarrierBasis(self.dbas, self.gbas)
+        return dg_barrier_feasible(mb, basis=self._barrier)
 
     def _solve_descent(self, mb):
         from mulft.bounds.descent import dg_descent

@@ -360,7 +360,7 @@ def certified_skewed_margin(sys, scaled, *, mode="symmetric", anchor=0.0, direct
                             s_max=None, rtol=2e-3, omega=None, critical_omega=None, n_grid=16,
                             max_solves=60, max_rounds=6, problem=None, max_pieces=None,
                             piece_rtol=0.05, target=None, solver="auto",
-                            max_time=None, restrict=None) -> SkewedCertificate:
+                            max_time=None, restrict=None, piece_growth=None) -> SkewedCertificate:
     """Largest certified size ``s`` of the scaled blocks (others in their unit ball).
 
     Parameters
@@ -412,6 +412,12 @@ def certified_skewed_margin(sys, scaled, *, mode="symmetric", anchor=0.0, direct
         ``{block name: "scalar" | "diagonal"}``: restricted D-G scalings of those repeated real
         blocks when ``problem`` is not given (:class:`DGFeasibility`); e.g. a large repeated
         flight block on short one-sided pieces.
+    piece_growth : float, optional
+        One-sided chains: each piece after the first is tried at most ``piece_growth`` times the
+        size of the piece before it (doubling on success with 2; a piece that fails there is
+        bisected down as usual). The bisection then starts next to the answer instead of at the
+        whole remaining interval, which saves the failing solves of long trial pieces; the
+        certificate is the same kind (each piece complete). Default: no cap.
 
     Returns
     -------
@@ -448,12 +454,19 @@ def certified_skewed_margin(sys, scaled, *, mode="symmetric", anchor=0.0, direct
     grid = default_frequency_grid(a_hi, n_grid, per_mode=3) if omega is None else \
         np.unique(np.asarray(omega, float))
     total, pieces, ws_all, sv_all, axis, msg = 0.0, [], [], [], None, ""
+    if piece_growth is not None and not float(piece_growth) > 1:
+        raise ValueError(f"piece_growth must be > 1, got {piece_growth!r}")
     for k in range(int(max_pieces)):
         left = s_max - total
         last = k == int(max_pieces) - 1 or left <= 1.5 * (s_max - target) or left < 0.05 * s_max
+        trial = left
+        if piece_growth is not None and pieces:
+            prev = abs(pieces[-1][1] - pieces[-1][0])
+            if float(piece_growth) * prev < left:
+                trial, last = float(piece_growth) * prev, False
         anc = anchor + direction * total
         s, ok, ws, sv, ax, m = _piece((a, b_w, c_z, d_zw), st, scaled, prob, grid, mode=mode,
-                                      anchor=anc, direction=direction, s_max=left,
+                                      anchor=anc, direction=direction, s_max=trial,
                                       rtol=rtol if last else max(rtol, piece_rtol),
                                       critical_omega=critical_omega, max_solves=max_solves,
                                       max_rounds=max_rounds, deadline=deadline)

@@ -57,3 +57,17 @@ def test_infeasible_returns_none_and_bad_input():
         DGFeasibility(st, restrict={"a": "full"})
     with pytest.raises(ValueError):
         DGFeasibility(st, restrict={"a": "scalar"}, solver="descent")
+
+
+def test_compiled_basis_is_reused_and_gives_the_same_certificate():
+    from mulft.real.dg_barrier import BarrierBasis
+
+    e = [np.diag([1.0, 0.0]).astype(complex), np.diag([0.0, 1.0]).astype(complex)]
+    basis = BarrierBasis(e, e)
+    for scale in (0.3, 0.6, 0.9):
+        m = scale * np.array([[0.5, 0.3], [0.0, 0.4]], complex) / 0.5
+        d1, g1 = dg_barrier_feasible(m, e, e)
+        d2, g2 = dg_barrier_feasible(m, basis=basis)
+        assert np.allclose(d1, d2) and np.allclose(g1, g2) and _phi_max(m, d2, g2) < 0
+    with pytest.raises(ValueError, match="basis"):
+        dg_barrier_feasible(np.eye(3, dtype=complex), basis=basis)

@@ -139,3 +139,20 @@ def test_scaled_names_and_margin_arguments():
 def test_time_budget_is_reported():
     r = certified_skewed_margin(_c3(), ["d1"], mode="one-sided", direction=-1, s_max=1.5, max_time=0.0)
     assert not r.certified and r.lower == 0.0 and "max_time" in r.message
+
+
+def test_piece_growth_caps_each_piece_and_stays_sound():
+    """piece_growth: each piece at most twice the one before it; the chain is contiguous and its
+    union is inside the exact one-sided margin (eigenvalue scan)."""
+    ref = _one_sided_reference(0.5)
+    g = certified_skewed_margin(_c3(), ["d1"], mode="one-sided", anchor=0.5, direction=-1, s_max=ref,
+                                piece_growth=2.0)
+    assert g.certified and g.lower <= ref
+    sizes = [p[1] - p[0] for p in g.pieces]
+    for a, b in zip(sizes, sizes[1:]):
+        assert b <= 2.0 * a * (1 + 1e-9)
+    for p, q in zip(g.pieces, g.pieces[1:]):
+        assert q[1] == pytest.approx(p[0])
+    with pytest.raises(ValueError, match="piece_growth"):
+        certified_skewed_margin(_c3(), ["d1"], mode="one-sided", anchor=0.5, direction=-1, s_max=ref,
+                                piece_growth=1.0)
