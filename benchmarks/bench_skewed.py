@@ -2,15 +2,16 @@
 
 Run::
 
-    python benchmarks/bench_skewed.py --table [--max-time 120]
+    python benchmarks/bench_skewed.py --table [--pieces 12] [--before-pieces 3] [--max-time 120]
     python benchmarks/bench_skewed.py [--fuel 2000] [--damping-lower 0.0] [--max-time 120]
                                       [--single] [--profile] [--json]
 
 ``--table`` prints, per Table-3 row of ``examples/heavy_store.toml`` (2000 and 1000 lb, lowest and
 highest), the certified bound, the reached (verified destabilising) value, their gap, the D-G
-feasibility solves and the time, before (full D-G scalings on the 32x repeated Mach block,
-smoothed descent; stopped at ``--max-time``) and after (scalar D-G scalings on the Mach block on
-short chained pieces, dense barrier with early exit; the study's setting).
+feasibility solves and the time (wall and CPU), before (diagonal D-G scalings on the 32x repeated
+Mach block, ``--before-pieces`` chained pieces, each bisected down from the whole remaining
+interval) and after (the study's setting: ``--pieces`` pieces, each first tried at twice the
+length of the one before, compiled barrier basis).
 
 Builds the robust-row LFT of ``examples/heavy_store.toml`` (per-tank fuel 2000 lb, fuel +-200 lb,
 structural damping g in [damping-lower, 0.03], stiffness +-10 %, sea level, Mach LFT over
@@ -91,8 +92,15 @@ def _solves(res) -> int:
     return int(sum(int(e.get("n_sdp", 0) or 0) + int(e.get("n_solves", 0) or 0) for e in res.mu if isinstance(e, dict)))
 
 
-def table(max_time: float, variants=("before", "after"), max_pieces: int = 12):
-    """Per Table-3 row: certified bound, reached value, gap, D-G solves, time (both variants)."""
+def table(max_time: float | None, variants=("before", "after"), max_pieces: int = 12, before_pieces: int = 3):
+    """Per Table-3 row: certified bound, reached value, gap, D-G solves, time (both variants).
+
+    ``before``: the previous study setting (diagonal D-G scalings on the Mach block, a chain of
+    ``before_pieces`` pieces, each bisected down from the whole remaining interval); ``after``:
+    the study's setting now (:func:`lft_builders.study.fuel_pieces.lowest_certificate_options`:
+    ``max_pieces`` pieces, each tried at twice the last, compiled barrier basis). The highest end
+    does not depend on these options: it is computed once and printed for both.
+    """
     from lft_builders.robust.margin import robust_flutter_margin
     from lft_builders.study.context import StudyContext, structural_parameters
     from lft_builders.study.fuel_pieces import lowest_certificate_options
@@ -107,24 +115,28 @@ def table(max_time: float, variants=("before", "after"), max_pieces: int = 12):
         flt = ctx.mach_lft(case, structural)
         start = ctx.mach_range(case)[0]
         for side in ("lowest", "highest"):
-            for var in variants:
-                opts = lowest_certificate_options(flt, max_pieces) if var == "after" else {}
-                if side == "lowest":
+            for var in variants if side == "lowest" else ("both",):
+                if var == "before":
+                    opts = lowest_certificate_options(flt, before_pieces)
+                    opts.pop("piece_growth", None)
+                else:
+                    opts = lowest_certificate_options(flt, max_pieces)
+                if side == "lowest" and max_time is not None:
                     opts["max_time"] = max_time
-                t = time.perf_counter()
+                t, c = time.perf_counter(), time.process_time()
                 r = robust_flutter_margin(flt, side=side, start=start, certify=True, xtol=0.75,
                                           max_evals=spec.robust.max_evals, mu_options=opts)
-                dt = time.perf_counter() - t
+                dt, dc = time.perf_counter() - t, time.process_time() - c
                 reached = r.point.value if r.point is not None else float("nan")
                 bound = r.lower_bound if side == "lowest" else r.upper_bound
                 bound = bound if r.certified else float("nan")
                 gap = abs(reached / bound - 1) * 100 if r.certified else float("nan")
                 rows.append({"fuel_lb": fuel, "side": side, "variant": var, "certified": r.certified,
                              "bound": bound, "reached": reached, "gap_percent": gap,
-                             "dg_solves": _solves(r), "time_s": dt, "message": r.message})
+                             "dg_solves": _solves(r), "time_s": dt, "cpu_s": dc, "message": r.message})
                 print(f"{fuel:6.0f} lb {side:8s} {var:6s} certified={str(r.certified):5s} bound {bound:.4f} "
-                      f"reached {reached:.4f} gap {gap:.2f} % D-G solves {_solves(r):4d} "
-                      f"time {dt:6.1f} s  {r.message[:90]}", flush=True)
+                      f"reached {reached:.4f} gap {gap:6.2f} % D-G solves {_solves(r):4d} "
+                      f"time {dt:6.1f} s (CPU {dc:6.1f} s)  {r.message[:80]}", flush=True)
     return rows
 
 
@@ -132,19 +144,20 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--fuel", type=float, default=2000.0, help="fuel per tank (lb)")
     ap.add_argument("--damping-lower", type=float, default=0.0, help="lower end of g (study: 0)")
-    ap.add_argument("--max-time", type=float, default=120.0, help="certificate time budget (s)")
+    ap.add_argument("--max-time", type=float, default=None, help="certificate time budget (s)")
     ap.add_argument("--single", action="store_true", help="one piece (no chain)")
     ap.add_argument("--profile", action="store_true")
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--table", action="store_true", help="per Table-3 row, before/after")
-    ap.add_argument("--pieces", type=int, default=12, help="with --table: Mach pieces per lowest end")
+    ap.add_argument("--pieces", type=int, default=12, help="with --table: Mach pieces per lowest end (after)")
+    ap.add_argument("--before-pieces", type=int, default=3, help="with --table: Mach pieces (before)")
     ap.add_argument("--variants", default="before,after", help="with --table: before, after or both")
     args = ap.parse_args(argv)
     if args.table:
         from lft_builders.study.blas import blas_thread_limit
 
         with blas_thread_limit(1):
-            rows = table(args.max_time, tuple(args.variants.split(",")), args.pieces)
+            rows = table(args.max_time, tuple(args.variants.split(",")), args.pieces, args.before_pieces)
         if args.json:
             print(json.dumps(rows, indent=1))
         return rows
@@ -168,7 +181,7 @@ def main(argv=None):
         print(f"least-damped pole over the box corners at the start Mach: Re {re:.3e} 1/s at "
               f"{w_re:.3f} rad/s")
         opts = {"mode": "one-sided", "anchor": a0, "s_max": s_max,
-                "critical_omega": low.point.omega_rad_s, "max_time": args.max_time}
+                "critical_omega": low.point.omega_rad_s, "max_time": args.max_time or 120.0}
         if args.single:
             opts["max_pieces"] = 1
         prof = None
