@@ -323,22 +323,9 @@ def _write_files(res, spec, out: Path) -> dict:
     names = spec.design.names
     payload = {"source": spec.source, "design": spec.design.to_dict(), "variables": names,
                "speed_required_mps": spec.problem.v_req, **res.to_dict()}
-    from mulft.serialize import json_float
+    from mulft.serialize import json_tree
 
-    def clean(o):
-        if isinstance(o, dict):
-            return {k: clean(v) for k, v in o.items()}
-        if isinstance(o, (list, tuple)):
-            return [clean(v) for v in o]
-        if isinstance(o, (np.floating, float)):
-            return json_float(o, inf_as=None)
-        if isinstance(o, np.integer):
-            return int(o)
-        if isinstance(o, np.bool_):
-            return bool(o)
-        return o
-
-    (out / "optimisation.json").write_text(json.dumps(clean(payload), indent=2))
+    (out / "optimisation.json").write_text(json.dumps(json_tree(payload), indent=2))
     _csv(out / "designs.csv", res.front.evaluations, names)
     _csv(out / "front.csv", [res.front.evaluations[i] for i in res.front.front], names)
     cr, p0 = spec.problem.cruise, spec.problem.baseline_cruise

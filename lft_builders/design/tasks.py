@@ -29,7 +29,7 @@ import numpy as np
 
 from mulft.execution import content_hash
 
-__all__ = ["EvaluateDesign", "CertifyDesign", "spec_of"]
+__all__ = ["DesignTask", "EvaluateDesign", "CertifyDesign", "spec_of"]
 
 _SPECS: dict = {}
 
@@ -58,43 +58,51 @@ def spec_of(raw: dict, source: str = "<dict>"):
 
 
 @dataclass(frozen=True)
-class EvaluateDesign:
+class DesignTask:
+    """A task function on the designs of one optimisation file (see the subclasses).
+
+    Attributes
+    ----------
+    raw : dict
+        The optimisation file's content.
+    source : str
+        Its name.
+    """
+
+    raw: dict
+    source: str = "<dict>"
+
+    def spec(self):
+        """This process's parsed :class:`~lft_builders.design.spec.OptimisationSpec` of the file."""
+        return spec_of(self.raw, self.source)
+
+
+class EvaluateDesign(DesignTask):
     """Task function: the :class:`~lft_builders.design.problem.DesignEvaluation` of a design vector.
 
     Attributes
     ----------
-    raw : dict
-        The optimisation file's content.
-    source : str
-        Its name.
+    raw, source : dict, str
+        The optimisation file's content and name (as :class:`DesignTask`).
     """
 
-    raw: dict
-    source: str = "<dict>"
-
     def __call__(self, x):
-        return spec_of(self.raw, self.source).problem.evaluate(np.asarray(x, dtype=float), keep=False)
+        return self.spec().problem.evaluate(np.asarray(x, dtype=float), keep=False)
 
 
-@dataclass(frozen=True)
-class CertifyDesign:
+class CertifyDesign(DesignTask):
     """Task function: the :class:`~lft_builders.design.robust.RobustFlutterSpeed` of a design vector.
 
     Attributes
     ----------
-    raw : dict
-        The optimisation file's content.
-    source : str
-        Its name.
+    raw, source : dict, str
+        The optimisation file's content and name (as :class:`DesignTask`).
     """
-
-    raw: dict
-    source: str = "<dict>"
 
     def __call__(self, x):
         from lft_builders.design.robust import certified_flutter_speed
 
-        spec = spec_of(self.raw, self.source)
+        spec = self.spec()
         fl = spec.problem.flutter
         return certified_flutter_speed(spec.design, np.asarray(x, dtype=float), rho_kgm3=fl.rho,
                                        speed_max_mps=fl.v_max, settings=spec.robust)
