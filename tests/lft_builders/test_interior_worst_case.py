@@ -77,6 +77,16 @@ def test_corner_search_misses_pattern_search_reaches(interior_case):
     assert r.upper_bound <= grid.lowest * (1 + 1e-6)
     assert r.upper_bound > grid.lowest * (1 - 2e-3)  # and the grid is fine enough to see it
     assert r.upper_bound < corner.upper_bound * 0.95
+    # a bounded 1-D minimisation of the p-method value along k_h on the worst face (I_alpha = +10 %)
+    # finds the same minimum to 1e-5 (true minimum ~1.23063 at k_h ~ +11.8 %)
+    from scipy.optimize import minimize_scalar
+
+    def on_face(kh):
+        return p_method_scan(flt, START, 3.0, structural={"k_h": kh, "I_alpha": 10.0}, n=60).value
+
+    face = minimize_scalar(on_face, bounds=(-20.0, 40.0), method="bounded", options={"xatol": 1e-3})
+    assert -20 < face.x < 40
+    assert abs(r.upper_bound / face.fun - 1) < 1e-5
 
 
 @pytest.mark.slow
