@@ -22,6 +22,7 @@ import numpy as np
 __all__ = ["require_xarray", "dataset_from_columns", "write_netcdf", "mu_sweep_dataset", "has_xarray"]
 
 _ENGINES = ("h5netcdf", "netCDF4", "scipy")
+_NEEDS = {"h5netcdf": ("h5netcdf", "h5py"), "netCDF4": ("netCDF4",), "scipy": ("scipy",)}  # engine: its modules
 
 
 def has_xarray() -> bool:
@@ -97,7 +98,8 @@ def write_netcdf(ds, path, engine=None):
         The engine used.
     """
     if engine is None:
-        engine = next((e for e in _ENGINES if importlib.util.find_spec(e) is not None), None)
+        engine = next((e for e in _ENGINES if all(importlib.util.find_spec(m) is not None for m in _NEEDS[e])),
+                      None)
         if engine is None:
             raise ImportError("writing netCDF needs h5netcdf, netCDF4 or scipy")
     out = ds
