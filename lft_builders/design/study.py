@@ -33,6 +33,7 @@ import numpy as np
 from lft_builders.design.optimise import mass_drag_front, minimise_power
 from lft_builders.design.robust import certified_flutter_speed
 from lft_builders.design.tasks import CertifyDesign, EvaluateDesign
+from lft_builders.study.blas import blas_thread_limit
 from mulft.execution import run_tasks
 from mulft.pareto import non_dominated
 
@@ -137,12 +138,18 @@ def run_optimisation(spec, *, progress: bool = False, executor=None) -> Optimisa
     executor : executor, optional
         Anything with ``submit`` (:func:`mulft.execution.executor_from`): each genetic-algorithm
         generation and the certificates of the robust filter run as tasks on it
-        (:mod:`lft_builders.design.tasks`); the result is the same as the serial run's.
+        (:mod:`lft_builders.design.tasks`); the result is the same as the serial run's (both use
+        one BLAS thread: the matrices are small, where threads only add synchronisation).
 
     Returns
     -------
     OptimisationResult
     """
+    with blas_thread_limit(1):
+        return _run(spec, progress, executor)
+
+
+def _run(spec, progress, executor):
     prob, d = spec.problem, spec.design
     t = {}
     t0 = time.perf_counter()

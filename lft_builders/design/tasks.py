@@ -4,8 +4,9 @@ A genetic algorithm's generation is a batch of independent design evaluations, a
 filter certifies several front designs: both run on any executor (a process pool, a dask
 ``LocalCluster`` or scheduler) through :func:`mulft.execution.run_tasks`. The task functions
 carry the optimisation file's *content* (the parsed TOML dictionary), never the built model, and
-each worker process parses it once (cached by its content hash): a task's result is the same on
-every backend because it is the same deterministic computation on the same numbers.
+each worker process parses it once (cached by its content hash). Tasks and the serial run both
+compute with one BLAS thread (:class:`lft_builders.study.blas.blas_thread_limit`), so a task's
+result is the same on every backend: the same deterministic computation on the same numbers.
 
 Examples
 --------
@@ -27,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lft_builders.study.blas import blas_thread_limit
 from mulft.execution import content_hash
 
 __all__ = ["DesignTask", "EvaluateDesign", "CertifyDesign", "spec_of"]
@@ -87,7 +89,8 @@ class EvaluateDesign(DesignTask):
     """
 
     def __call__(self, x):
-        return self.spec().problem.evaluate(np.asarray(x, dtype=float), keep=False)
+        with blas_thread_limit(1):  # as the serial run (same numbers on every backend)
+            return self.spec().problem.evaluate(np.asarray(x, dtype=float), keep=False)
 
 
 class CertifyDesign(DesignTask):
@@ -104,5 +107,6 @@ class CertifyDesign(DesignTask):
 
         spec = self.spec()
         fl = spec.problem.flutter
-        return certified_flutter_speed(spec.design, np.asarray(x, dtype=float), rho_kgm3=fl.rho,
-                                       speed_max_mps=fl.v_max, settings=spec.robust)
+        with blas_thread_limit(1):  # as the serial run (same numbers on every backend)
+            return certified_flutter_speed(spec.design, np.asarray(x, dtype=float), rho_kgm3=fl.rho,
+                                           speed_max_mps=fl.v_max, settings=spec.robust)
